@@ -1,0 +1,30 @@
+cmake_minimum_required(VERSION 3.25)
+project(vpsim VERSION 0.1 LANGUAGES CXX)
+
+# Release by default: the golden and the simulator are only useful fast.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+# Bit-exactness between golden and hardware model depends on every float
+# operation being rounded on its own: no FMA contraction, no fast-math.
+add_compile_options(-Wall -Wextra -ffp-contract=off -fno-fast-math)
+
+option(VPSIM_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+if(VPSIM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+include(cmake/Dependencies.cmake)
+
+enable_testing()
+add_subdirectory(golden)
+add_subdirectory(traces)
+add_subdirectory(tools)
+add_subdirectory(tests)

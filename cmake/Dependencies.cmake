@@ -1,0 +1,33 @@
+# Every dependency is a Debian package (see ../shared/reference/toolchain.md).
+find_package(glm CONFIG REQUIRED)
+find_package(OpenImageIO CONFIG REQUIRED)
+# Quirk A: OIIO's exported target lists /usr/include/opencv4, which does not
+# exist without libopencv-dev and breaks the generate step.
+get_target_property(_oiio_inc OpenImageIO::OpenImageIO INTERFACE_INCLUDE_DIRECTORIES)
+if(_oiio_inc)
+  list(FILTER _oiio_inc EXCLUDE REGEX "opencv4")
+  set_target_properties(OpenImageIO::OpenImageIO PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_oiio_inc}")
+endif()
+find_package(GTest REQUIRED)
+find_package(benchmark REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)
+find_package(tomlplusplus CONFIG REQUIRED)
+find_package(nlohmann_json CONFIG REQUIRED)
+find_package(TBB CONFIG REQUIRED)
+find_package(ZLIB REQUIRED)
+
+# Quirk B: NIfTI's CMake config points at the wrong directory; import by hand.
+find_path(NIFTI_INCLUDE_DIR nifti1_io.h PATH_SUFFIXES nifti REQUIRED)
+find_library(NIFTI_IO_LIB niftiio REQUIRED)
+find_library(NIFTI2_LIB nifti2 REQUIRED)
+find_library(ZNZ_LIB znz REQUIRED)
+add_library(vpsim_nifti INTERFACE)
+target_include_directories(vpsim_nifti SYSTEM INTERFACE ${NIFTI_INCLUDE_DIR})
+target_link_libraries(vpsim_nifti INTERFACE ${NIFTI2_LIB} ${NIFTI_IO_LIB} ${ZNZ_LIB} ZLIB::ZLIB m)
+
+# Quirk C: Teem's exported target points at Debian's build tree.
+find_path(TEEM_INCLUDE_DIR teem/nrrd.h REQUIRED)
+find_library(TEEM_LIB teem PATHS /usr/lib REQUIRED)
+add_library(vpsim_teem INTERFACE)
+target_include_directories(vpsim_teem SYSTEM INTERFACE ${TEEM_INCLUDE_DIR})
+target_link_libraries(vpsim_teem INTERFACE ${TEEM_LIB})

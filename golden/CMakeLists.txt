@@ -1,0 +1,27 @@
+# golden/: the scene it defines, the volumes it reads, and the reference renderer.
+
+add_library(vpsim_volume STATIC
+  volume.cpp         # Volume, conversion rule, spec dispatch, memory limit
+  volume_nifti.cpp   # NIfTI-1/2 through niftilib
+  volume_nrrd.cpp    # NRRD through Teem
+  volume_raw.cpp     # headerless raw (name convention or explicit layout)
+  builtin.cpp        # built-in signals
+)
+target_include_directories(vpsim_volume PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vpsim_volume PRIVATE vpsim_nifti vpsim_teem ZLIB::ZLIB)
+
+add_library(vpsim_scene STATIC
+  scene.cpp          # TOML scene: parse, validate, overrides, resolved output
+)
+target_include_directories(vpsim_scene PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vpsim_scene PUBLIC tomlplusplus::tomlplusplus)
+
+add_library(vpsim_golden STATIC
+  frame.cpp          # the driver: scene + volume -> frame set-up
+  transfer.cpp       # transfer-function, preintegration and gradient-modulation tables
+  raycaster.cpp      # the golden shear-warp raycaster
+  warp.cpp           # base plane -> final image
+  ray_template.cpp   # 3D Bresenham ray templates
+)
+target_include_directories(vpsim_golden PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vpsim_golden PUBLIC vpsim_volume vpsim_scene PRIVATE glm::glm TBB::tbb)

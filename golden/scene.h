@@ -1,0 +1,124 @@
+// The scene: one description of a render, shared by the golden raycaster and
+// the hardware model. Read from TOML (docs/scene.md lists every key), with
+// command-line overrides; every key is validated, unknown keys are errors.
+#pragma once
+
+#include <array>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace vpsim {
+
+enum class ClassifyOrder { Post, Pre, Preintegrated };
+enum class CompositeMode { FrontToBack, BackToFront, Mip, MinIp, Lmip };
+enum class Interpolation { Trilinear, Nearest };
+enum class GradientEstimator {
+  SampleGrid,         // central differences of samples (x, y); z at voxels, interpolated (VolumePro)
+  VoxelInterpolated,  // central differences at voxels, then interpolated
+};
+enum class GmMode { Off, Step, Table };
+enum class CropPreset { None, SubVolume, Cross, InvertedCross, Fence, InvertedFence };
+enum class ClipKeep { Inside, Outside };
+
+using Vec3d = std::array<double, 3>;
+
+// Transfer-function control point; value is normalised to [0, 1] of the voxel range.
+struct TfPoint {
+  double value = 0, r = 0, g = 0, b = 0, a = 0;
+};
+
+// A directional light, given in view space: +z points from the volume to the
+// viewer, +y up, +x right. direction points toward the light.
+struct Light {
+  Vec3d direction{0, 0, 1};
+  Vec3d color{1, 1, 1};
+};
+
+struct ClipPlane {
+  Vec3d normal{0, 0, 1};      // object space; normalised on load
+  double distance = 0;        // plane n·p = distance, p in mm from the volume centre
+  std::optional<double> thickness;  // slab [distance, distance+thickness]; none = half-space n·p >= distance
+  double falloff = 0;         // mm over which opacity ramps to zero outside what is kept
+  ClipKeep keep = ClipKeep::Inside;
+};
+
+struct Scene {
+  struct VolumeSection {
+    std::string source = "builtin:marschner-lobb?n=64&bits=12";
+    int bits = 0;                                  // 0 = auto
+    std::optional<std::array<double, 2>> window;   // source-value window; none = auto
+    std::optional<Vec3d> spacing;                  // override of the file's spacing
+    double max_mib = 4096;                         // memory limit for voxels
+  } volume;
+
+  struct ViewSection {
+    double azimuth = 30, elevation = 20, roll = 0;  // degrees
+    std::optional<Vec3d> direction;  // viewing direction (eye toward volume); replaces az/el
+    Vec3d up{0, 1, 0};               // used with direction
+    int width = 512, height = 512;   // final image, pixels
+    double zoom = 1.0;               // 1 = the volume's diagonal fits the smaller image side
+    Vec3d background{0, 0, 0};
+  } view;
+
+  struct ClassificationSection {
+    ClassifyOrder order = ClassifyOrder::Post;
+    std::vector<TfPoint> points;  // piecewise-linear RGBA; default set by the loader
+    std::string table_file;       // alternative to points: rows of "r g b a" (table_size rows)
+    int table_size = 4096;        // 256..4096
+    bool opacity_correction = true;
+    double reference_spacing = 0;  // Δ0 in mm; 0 = the smallest voxel spacing
+    int preintegration_size = 256; // entries per axis of the 2D table (16..1024)
+    struct GradientModulation {
+      GmMode mode = GmMode::Off;
+      double threshold = 0;  // step: |∇| (normalised value per mm) at which the factor becomes 1
+      std::vector<std::array<double, 2>> points;  // table: [|∇|, factor] pairs, increasing |∇|
+      bool opacity = true, diffuse = false, specular = false;
+    } gradient_modulation;
+  } classification;
+
+  struct ShadingSection {
+    bool enabled = true;  // Phong
+    double ambient = 0.3, diffuse = 0.7, specular = 0.3, exponent = 20;
+    std::vector<Light> lights;  // default set by the loader: one headlight
+  } shading;
+
+  struct CompositingSection {
+    CompositeMode mode = CompositeMode::FrontToBack;
+    double lmip_threshold = 0.5;  // normalised value
+    double early_termination = 0;  // opacity in (0,1]; 0 = off (golden only)
+  } compositing;
+
+  struct SamplingSection {
+    int supersampling = 1;  // 1, 2, 4, 8 samples per slice interval
+    Interpolation interpolation = Interpolation::Trilinear;
+    GradientEstimator gradient = GradientEstimator::SampleGrid;
+  } sampling;
+
+  struct CropSection {
+    bool enabled = false;
+    CropPreset preset = CropPreset::None;  // None = use mask
+    unsigned mask = 0x7ffffff;  // 27-region mask, bit (rx + 3 ry + 9 rz) keeps that region
+    std::array<double, 2> x{0, 0}, y{0, 0}, z{0, 0};  // slab bounds, voxel index units
+  } crop;
+
+  std::vector<ClipPlane> clip;  // up to 4
+};
+
+// The 27-region mask of a preset (VTK's values).
+unsigned crop_preset_mask(CropPreset preset);
+
+// Parses and validates a scene from TOML text; `origin` names the text in
+// errors (a file path, "<default>"). Overrides are "dotted.key=value" strings,
+// the value parsed as TOML (a bare word is taken as a string); they are merged
+// into the file's table before validation. Throws InputError naming the key
+// and value on any problem.
+Scene parse_scene(const std::string& toml_text, const std::string& origin,
+                  const std::vector<std::string>& overrides = {});
+Scene load_scene_file(const std::string& path, const std::vector<std::string>& overrides = {});
+Scene default_scene(const std::vector<std::string>& overrides = {});
+
+// The fully resolved scene as TOML: every key with the value used.
+std::string scene_to_toml(const Scene& scene);
+
+}  // namespace vpsim

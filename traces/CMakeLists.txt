@@ -1,0 +1,8 @@
+# traces/: writers of every output file (images, summaries; traces later).
+add_library(vpsim_outputs STATIC
+  atomic_file.cpp    # write to a temporary name, rename into place
+  image_io.cpp       # the one file that includes OpenImageIO
+  summary.cpp        # JSON summaries
+)
+target_include_directories(vpsim_outputs PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vpsim_outputs PUBLIC vpsim_golden PRIVATE OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json)
