@@ -1,1 +1,125 @@
-// placeholder
+// NIfTI-1 and NIfTI-2 (.nii, .nii.gz) through niftilib's nifti2 API, which
+// reads both versions. The header is read and validated first so that a bad
+// or huge file is refused before its data is allocated; the data is then read
+// through niftilib's znz layer (see read_data for why not nifti_image_load).
+#include <nifti2_io.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <cstdlib>
+#include <memory>
+#include <vector>
+
+#include "golden/volume_readers.h"
+
+namespace vpsim::detail {
+namespace {
+
+struct NiftiFree {
+  void operator()(nifti_image* nim) const { nifti_image_free(nim); }
+};
+using NiftiPtr = std::unique_ptr<nifti_image, NiftiFree>;
+
+std::optional<SampleType> sample_type(int datatype) {
+  switch (datatype) {
+    case DT_UINT8: return SampleType::u8;
+    case DT_INT8: return SampleType::i8;
+    case DT_UINT16: return SampleType::u16;
+    case DT_INT16: return SampleType::i16;
+    case DT_UINT32: return SampleType::u32;
+    case DT_INT32: return SampleType::i32;
+    case DT_FLOAT32: return SampleType::f32;
+    case DT_FLOAT64: return SampleType::f64;
+    default: return std::nullopt;
+  }
+}
+
+// Reads the header as stored, in host byte order; nullopt if it is not one.
+template <typename Header>
+std::optional<Header> host_order(const void* raw, int expected_size, void (*swap)(Header*)) {
+  Header h;
+  std::memcpy(&h, raw, sizeof h);
+  if (h.sizeof_hdr == expected_size) return h;
+  swap(&h);
+  if (h.sizeof_hdr == expected_size) return h;
+  return std::nullopt;
+}
+
+// The dim[] array exactly as stored. nifti_image_read would turn zero or
+// negative dims into 1 (and print to stderr), hiding the real problem.
+std::array<int64_t, 8> stored_dims(const std::string& spec, const std::string& path) {
+  int version = 0;
+  void* raw = nifti_read_header(path.c_str(), &version, 0);
+  std::array<int64_t, 8> dim{};
+  bool ok = false;
+  if (raw && version == 2) {
+    auto h = host_order<nifti_2_header>(raw, 540, nifti_swap_as_nifti2);
+    if ((ok = h.has_value())) std::copy(h->dim, h->dim + 8, dim.begin());
+  } else if (raw) {
+    auto h = host_order<nifti_1_header>(raw, 348, nifti_swap_as_nifti1);
+    if ((ok = h.has_value())) std::copy(h->dim, h->dim + 8, dim.begin());
+  }
+  std::free(raw);
+  if (!ok) fail_volume(spec, "not a readable NIfTI-1/NIfTI-2 file (bad or missing header)");
+  return dim;
+}
+
+// Checks dimensionality and the limit from the stored header; returns x, y, z.
+std::array<int, 3> check_stored_dims(const std::string& spec, const std::array<int64_t, 8>& dim, uint64_t max_bytes) {
+  const int64_t ndim = dim[0];
+  if (ndim < 1 || ndim > 7) fail_volume(spec, "bad NIfTI header: dim[0] = " + std::to_string(ndim));
+  // dim[4..7] are time and further dimensions: a volume has them all 1.
+  for (int i = 4; i <= ndim; ++i)
+    if (dim[i] > 1)
+      fail_volume(spec, "NIfTI image is " + std::to_string(ndim) + "D (dim[" + std::to_string(i) + "] = " +
+                            std::to_string(dim[i]) + "); only single 3D volumes are supported");
+  return check_dims(spec, {dim[1], ndim >= 2 ? dim[2] : 1, ndim >= 3 ? dim[3] : 1}, max_bytes);
+}
+
+// niftilib's nifti_image_load silently replaces NaN and Inf floats with 0,
+// which would hide bad data from our check; so the data is read here through
+// niftilib's znz layer (plain or gzip) and swapped with its helper.
+std::vector<unsigned char> read_data(const std::string& spec, const nifti_image& nim, const std::array<int, 3>& dims) {
+  const size_t count = size_t(dims[0]) * size_t(dims[1]) * size_t(dims[2]);  // bounded by check_dims
+  if (nim.nvox != int64_t(count) || !nim.iname) fail_volume(spec, "inconsistent NIfTI header (voxel count)");
+  const size_t bytes = count * size_t(nim.nbyper);
+  std::vector<unsigned char> data(bytes);
+  znzFile fp = znzopen(nim.iname, "rb", nifti_is_gzfile(nim.iname));
+  if (znz_isnull(fp)) fail_volume(spec, std::string("cannot open NIfTI data file '") + nim.iname + "'");
+  size_t got = 0;
+  if (znzseek(fp, znz_off_t(nim.iname_offset), SEEK_SET) >= 0) got = znzread(data.data(), 1, bytes, fp);
+  znzclose(fp);
+  if (got != bytes)
+    fail_volume(spec, "NIfTI data truncated or unreadable: read " + std::to_string(got) + " of " +
+                          std::to_string(bytes) + " bytes of " + nifti_datatype_string(nim.datatype) + " data");
+  if (nim.swapsize > 1 && nim.byteorder != nifti_short_order())
+    nifti_swap_Nbytes(nim.nvox, nim.swapsize, data.data());
+  return data;
+}
+
+}  // namespace
+
+Volume read_nifti(const std::string& spec, const std::string& path, const VolumeLoadOptions& options) {
+  nifti_set_debug_level(0);  // errors are reported by us, in one line
+  nifti_set_allow_upper_fext(1);
+  std::array<int, 3> dims = check_stored_dims(spec, stored_dims(spec, path), options.max_bytes);
+  NiftiPtr nim(nifti_image_read(path.c_str(), 0));
+  if (!nim) fail_volume(spec, "not a readable NIfTI-1/NIfTI-2 file (bad header)");
+  if (!sample_type(nim->datatype))
+    fail_volume(spec, std::string("unsupported NIfTI data type ") + nifti_datatype_string(nim->datatype) +
+                          " (supported: uint8 int8 uint16 int16 uint32 int32 float32 float64)");
+
+  std::vector<unsigned char> data = read_data(spec, *nim, dims);
+  Samples samples{*sample_type(nim->datatype), data.data()};
+  // NIfTI: scl_slope == 0 (or not finite) means "no scaling".
+  if (std::isfinite(nim->scl_slope) && nim->scl_slope != 0.0) {
+    samples.slope = nim->scl_slope;
+    samples.inter = std::isfinite(nim->scl_inter) ? nim->scl_inter : 0.0;
+  }
+  // niftilib already maps a pixdim of 0 or NaN to 1 ("not given").
+  FileSpacing spacing{nim->pixdim[1], nim->pixdim[2], nim->pixdim[3]};
+  return make_volume(spec, dims, samples, spacing, options);
+}
+
+}  // namespace vpsim::detail
