@@ -26,6 +26,7 @@ using Vec3d = std::array<double, 3>;
 // Transfer-function control point; value is normalised to [0, 1] of the voxel range.
 struct TfPoint {
   double value = 0, r = 0, g = 0, b = 0, a = 0;
+  bool operator==(const TfPoint&) const = default;
 };
 
 // A directional light, given in view space: +z points from the volume to the
@@ -33,6 +34,7 @@ struct TfPoint {
 struct Light {
   Vec3d direction{0, 0, 1};
   Vec3d color{1, 1, 1};
+  bool operator==(const Light&) const = default;
 };
 
 struct ClipPlane {
@@ -41,6 +43,7 @@ struct ClipPlane {
   std::optional<double> thickness;  // slab [distance, distance+thickness]; none = half-space n·p >= distance
   double falloff = 0;         // mm over which opacity ramps to zero outside what is kept
   ClipKeep keep = ClipKeep::Inside;
+  bool operator==(const ClipPlane&) const = default;
 };
 
 struct Scene {
@@ -50,6 +53,7 @@ struct Scene {
     std::optional<std::array<double, 2>> window;   // source-value window; none = auto
     std::optional<Vec3d> spacing;                  // override of the file's spacing
     double max_mib = 4096;                         // memory limit for voxels
+    bool operator==(const VolumeSection&) const = default;
   } volume;
 
   struct ViewSection {
@@ -59,6 +63,7 @@ struct Scene {
     int width = 512, height = 512;   // final image, pixels
     double zoom = 1.0;               // 1 = the volume's diagonal fits the smaller image side
     Vec3d background{0, 0, 0};
+    bool operator==(const ViewSection&) const = default;
   } view;
 
   struct ClassificationSection {
@@ -74,25 +79,30 @@ struct Scene {
       double threshold = 0;  // step: |∇| (normalised value per mm) at which the factor becomes 1
       std::vector<std::array<double, 2>> points;  // table: [|∇|, factor] pairs, increasing |∇|
       bool opacity = true, diffuse = false, specular = false;
+      bool operator==(const GradientModulation&) const = default;
     } gradient_modulation;
+    bool operator==(const ClassificationSection&) const = default;
   } classification;
 
   struct ShadingSection {
     bool enabled = true;  // Phong
     double ambient = 0.3, diffuse = 0.7, specular = 0.3, exponent = 20;
     std::vector<Light> lights;  // default set by the loader: one headlight
+    bool operator==(const ShadingSection&) const = default;
   } shading;
 
   struct CompositingSection {
     CompositeMode mode = CompositeMode::FrontToBack;
     double lmip_threshold = 0.5;  // normalised value
     double early_termination = 0;  // opacity in (0,1]; 0 = off (golden only)
+    bool operator==(const CompositingSection&) const = default;
   } compositing;
 
   struct SamplingSection {
     int supersampling = 1;  // 1, 2, 4, 8 samples per slice interval
     Interpolation interpolation = Interpolation::Trilinear;
     GradientEstimator gradient = GradientEstimator::SampleGrid;
+    bool operator==(const SamplingSection&) const = default;
   } sampling;
 
   struct CropSection {
@@ -100,9 +110,12 @@ struct Scene {
     CropPreset preset = CropPreset::None;  // None = use mask
     unsigned mask = 0x7ffffff;  // 27-region mask, bit (rx + 3 ry + 9 rz) keeps that region
     std::array<double, 2> x{0, 0}, y{0, 0}, z{0, 0};  // slab bounds, voxel index units
+    bool operator==(const CropSection&) const = default;
   } crop;
 
   std::vector<ClipPlane> clip;  // up to 4
+
+  bool operator==(const Scene&) const = default;
 };
 
 // The 27-region mask of a preset (VTK's values).
@@ -120,5 +133,19 @@ Scene default_scene(const std::vector<std::string>& overrides = {});
 
 // The fully resolved scene as TOML: every key with the value used.
 std::string scene_to_toml(const Scene& scene);
+
+// The loader's defaults for what the struct leaves empty: the transfer
+// function (an opaque Marschner–Lobb isosurface at 0.5) and one white headlight.
+std::vector<TfPoint> default_tf_points();
+std::vector<Light> default_lights();
+
+// The names used in scene files ("post", "front-to-back", "inverted-fence", ...).
+const char* to_string(ClassifyOrder v);
+const char* to_string(CompositeMode v);
+const char* to_string(Interpolation v);
+const char* to_string(GradientEstimator v);
+const char* to_string(GmMode v);
+const char* to_string(CropPreset v);
+const char* to_string(ClipKeep v);
 
 }  // namespace vpsim
