@@ -50,8 +50,8 @@ inline Rgba between_slices(const Rgba& b0, const Rgba& b1, float wk) {
 // Central difference (f(+1) - f(-1)) / 2, in value units per voxel.
 inline float central_difference(float minus, float plus) { return (plus - minus) * 0.5f; }
 
-// Gradient in the permuted physical frame: per-axis difference times the
-// signed inverse spacing of that axis (the sign undoes a flipped slice axis).
+// Gradient in the permuted physical frame (value units per mm): per-axis
+// difference times the inverse spacing of that axis.
 struct Vec3f {
   float x = 0, y = 0, z = 0;
 };
@@ -101,8 +101,8 @@ inline Rgba scale_rgba(const Rgba& c, float f) { return {c.r * f, c.g * f, c.b *
 
 // Phong with directional lights, on an associated colour. n = -∇/|∇|; no
 // diffuse or specular term where |∇|² is below kMinGradient2 (never a NaN).
-// rgb' = rgb (ka + kd md D) + a ks ms S, D = Σ max(0, n·L) c_l,
-// S = Σ max(0, R·L)^e c_l with R = 2 (n·V) n - V.
+// rgb' = rgb (ka + kd md D) + a ks ms S, over lights with n·L > 0:
+// D = Σ (n·L) c_l, S = Σ max(0, R·L)^e c_l with R = 2 (n·V) n - V.
 inline constexpr float kMinGradient2 = 1e-12f;
 struct ShadingLight {
   Vec3f direction;  // unit, permuted physical frame, toward the light
@@ -123,11 +123,10 @@ inline Rgba shade_phong(const Rgba& c, const Vec3f& gradient, const ShadingLight
     for (int l = 0; l < light_count; ++l) {
       const ShadingLight& L = lights[l];
       const float nl = dot(n, L.direction);
-      if (nl > 0.0f) {
-        dr = dr + nl * L.color.x;
-        dg = dg + nl * L.color.y;
-        db = db + nl * L.color.z;
-      }
+      if (!(nl > 0.0f)) continue;  // a light behind the surface adds nothing
+      dr = dr + nl * L.color.x;
+      dg = dg + nl * L.color.y;
+      db = db + nl * L.color.z;
       const float rl = dot(r, L.direction);
       if (rl > 0.0f) {
         const float s = std::pow(rl, m.exponent);
