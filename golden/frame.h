@@ -73,7 +73,9 @@ struct FrameSetup {
 
   // --- shading (permuted physical frame) ---
   bool shading = false;
-  arith::Vec3f inv_spacing{1, 1, 1};  // signed: includes the flip of k
+  // The permuted physical frame has +k along increasing t (so a flip of k is
+  // absorbed into the frame, and spacings stay positive).
+  arith::Vec3f inv_spacing{1, 1, 1};  // 1 / spacing of axes i, j, k (mm^-1)
   arith::Vec3f view_vector{0, 0, 1};  // unit, toward the viewer
   std::vector<arith::ShadingLight> lights;
   arith::Material material;

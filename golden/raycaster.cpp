@@ -1,1 +1,401 @@
-// placeholder
+// The golden raycaster. Work is split into bands of base-plane rows; each
+// band walks every sample plane in compositing order and keeps a ring of
+// three rows of samples so that x/y neighbours are computed once. Every
+// number comes from an arith.h function with operands in a fixed order, so
+// the band split (and the thread count) cannot change a bit.
+#include "raycaster.h"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <chrono>
+#include <optional>
+
+#include "errors.h"
+
+namespace vpsim {
+namespace {
+
+using arith::Rgba;
+using arith::Vec3f;
+
+// The ray template at one sample plane: shared by every ray of the plane.
+struct PlaneGeometry {
+  int plane = 0, t = 0;
+  int shift_i = 0, shift_j = 0;   // ray u samples voxel column u + shift_i
+  int64_t frac_i = 0, frac_j = 0;  // fixed-point fraction beyond that column
+  float wi = 0, wj = 0, wk = 0;
+  int u_lo = 0, u_hi = -1, v_lo = 0, v_hi = -1;  // rays with a sample inside (inclusive)
+  int64_t pos_k = 0;
+  int64_t pos_i(int u) const { return int64_t(u + shift_i) * arith::kOne + frac_i; }
+  int64_t pos_j(int v) const { return int64_t(v + shift_j) * arith::kOne + frac_j; }
+};
+
+// Trilinear: floor of the position and its fraction as the weight; a sample
+// counts only inside [0, N-1]. Nearest: the 26-connected template voxel
+// (round half up) with zero weights, so bilinear() returns that voxel exactly.
+void axis_geometry(int64_t offset, int n, bool nearest, int& shift, int64_t& frac,
+                   float& w, int& lo, int& hi) {
+  if (nearest) {
+    shift = int((arith::kHalf - offset) >> arith::kFracBits);
+    frac = 0;
+    w = 0.0f;
+    lo = -shift;
+    hi = n - 1 - shift;
+    return;
+  }
+  const int64_t neg = -offset;
+  shift = int(neg >> arith::kFracBits);
+  frac = neg & (arith::kOne - 1);
+  w = arith::weight_of(frac);
+  lo = -shift;
+  hi = (frac == 0 ? n - 1 : n - 2) - shift;
+}
+
+PlaneGeometry plane_geometry(const FrameSetup& f, int p) {
+  PlaneGeometry g;
+  const bool nearest = f.interpolation == Interpolation::Nearest;
+  g.plane = p;
+  g.t = f.slice_of(p);
+  g.wk = arith::weight_of(f.frac_k(p));
+  g.pos_k = f.pos_k(p);
+  axis_geometry(f.offset(0, p), f.pdims[0], nearest, g.shift_i, g.frac_i, g.wi, g.u_lo, g.u_hi);
+  axis_geometry(f.offset(1, p), f.pdims[1], nearest, g.shift_j, g.frac_j, g.wj, g.v_lo, g.v_hi);
+  return g;
+}
+
+// The volume in permuted order (i fastest) with kMargin voxels of edge
+// replication on every face: reading it directly is the clamped addressing
+// of the contract, without a clamp per read. Every read of the renderer lies
+// within the margin (neighbours of neighbours of an inside sample).
+constexpr int kMargin = 2;
+
+class PaddedVolume {
+ public:
+  PaddedVolume(const FrameSetup& f, const Volume& v) {
+    const int ni = f.pdims[0], nj = f.pdims[1], nk = f.pdims[2];
+    const int64_t wi = ni + 2 * kMargin, wj = nj + 2 * kMargin, wk = nk + 2 * kMargin;
+    sj_ = wi;
+    st_ = wi * wj;
+    origin_ = kMargin * (1 + sj_ + st_);
+    data_.resize(size_t(wi * wj * wk));
+    tbb::parallel_for(int64_t(0), wk, [&](int64_t t) {
+      const int ct = std::clamp(int(t) - kMargin, 0, nk - 1);
+      for (int64_t j = 0; j < wj; ++j) {
+        const int cj = std::clamp(int(j) - kMargin, 0, nj - 1);
+        for (int64_t i = 0; i < wi; ++i) {
+          const int ci = std::clamp(int(i) - kMargin, 0, ni - 1);
+          data_[size_t(i + j * sj_ + t * st_)] = v.voxels[size_t(f.voxel_index(ci, cj, ct))];
+        }
+      }
+    });
+  }
+  uint16_t raw(int i, int j, int t) const { return data_[size_t(origin_ + i + j * sj_ + t * st_)]; }
+  float at(int i, int j, int t) const { return float(raw(i, j, t)); }
+
+ private:
+  std::vector<uint16_t> data_;
+  int64_t sj_ = 0, st_ = 0, origin_ = 0;
+};
+
+// Everything the per-sample work needs, fixed for the frame.
+class Sampler {
+ public:
+  Sampler(const FrameSetup& f, const Volume& v) : f_(f), vol_(f, v) {
+    if (f.order == ClassifyOrder::Pre) {
+      voxel_rgba_.resize(size_t(v.max_value()) + 1);
+      for (size_t x = 0; x < voxel_rgba_.size(); ++x)
+        voxel_rgba_[x] = arith::table_lookup(f.table.data(), int(f.table.size()), float(x), f.table_scale);
+    }
+    needs_gradient_ = f.shading || f.gm_mode != GmMode::Off;
+  }
+
+  const FrameSetup& frame() const { return f_; }
+  bool needs_gradient() const { return needs_gradient_; }
+
+  // Voxel (i, j, t) of the permuted volume, edge-extended.
+  float voxel(int i, int j, int t) const { return vol_.at(i, j, t); }
+  float diff_i(int i, int j, int t) const { return arith::central_difference(voxel(i - 1, j, t), voxel(i + 1, j, t)); }
+  float diff_j(int i, int j, int t) const { return arith::central_difference(voxel(i, j - 1, t), voxel(i, j + 1, t)); }
+  float diff_k(int i, int j, int t) const { return arith::central_difference(voxel(i, j, t - 1), voxel(i, j, t + 1)); }
+  Rgba voxel_rgba(int i, int j, int t) const { return voxel_rgba_[vol_.raw(i, j, t)]; }
+
+  // Interpolates a per-voxel quantity at ray (u, v) of plane g: bilinear in
+  // slice t (and t+1), then between slices.
+  template <typename Fetch>
+  auto interpolate(const PlaneGeometry& g, int u, int v, Fetch fetch) const {
+    const int i = u + g.shift_i, j = v + g.shift_j;
+    auto in_slice = [&](int t) {
+      return arith::bilinear(fetch(i, j, t), fetch(i + 1, j, t), fetch(i, j + 1, t), fetch(i + 1, j + 1, t), g.wi,
+                             g.wj);
+    };
+    const auto b0 = in_slice(g.t);
+    return g.wk == 0.0f ? b0 : arith::between_slices(b0, in_slice(g.t + 1), g.wk);
+  }
+
+  float value(const PlaneGeometry& g, int u, int v) const {
+    return interpolate(g, u, v, [this](int i, int j, int t) { return voxel(i, j, t); });
+  }
+
+  // Physical gradient at ray (u, v), given the samples of its four neighbours.
+  Vec3f gradient(const PlaneGeometry& g, int u, int v, float left, float right, float down, float up) const {
+    float gi, gj;
+    if (f_.gradient == GradientEstimator::SampleGrid) {
+      gi = arith::central_difference(left, right);
+      gj = arith::central_difference(down, up);
+    } else {
+      gi = interpolate(g, u, v, [this](int i, int j, int t) { return diff_i(i, j, t); });
+      gj = interpolate(g, u, v, [this](int i, int j, int t) { return diff_j(i, j, t); });
+    }
+    const float gk = interpolate(g, u, v, [this](int i, int j, int t) { return diff_k(i, j, t); });
+    return arith::physical_gradient(gi, gj, gk, f_.inv_spacing);
+  }
+
+  // Crop and clip: 0 drops the sample, otherwise the opacity weight.
+  float visibility(int64_t pi, int64_t pj, int64_t pk) const {
+    if (f_.crop) {
+      const int di = arith::crop_digit(pi, f_.crop_lo[0], f_.crop_hi[0]);
+      const int dj = arith::crop_digit(pj, f_.crop_lo[1], f_.crop_hi[1]);
+      const int dk = arith::crop_digit(pk, f_.crop_lo[2], f_.crop_hi[2]);
+      if (!arith::crop_keeps(f_.crop_mask, di, dj, dk)) return 0.0f;
+    }
+    float w = 1.0f;
+    for (const arith::ClipRegisters& c : f_.clips) {
+      const int64_t d = arith::clip_distance(c, pi, pj, pk);
+      w = w * arith::clip_weight(arith::clip_beyond(c, d), c.falloff);
+    }
+    return w;
+  }
+
+  // Classified sample (associated colour).
+  Rgba classify(const PlaneGeometry& g, int u, int v, float value, float previous) const {
+    switch (f_.order) {
+      case ClassifyOrder::Pre:
+        return interpolate(g, u, v, [this](int i, int j, int t) { return voxel_rgba(i, j, t); });
+      case ClassifyOrder::Preintegrated:
+        return arith::preintegrated_lookup(f_.preint_table.data(), f_.preint_size, previous, value, f_.preint_scale);
+      case ClassifyOrder::Post:
+        break;
+    }
+    return arith::table_lookup(f_.table.data(), int(f_.table.size()), value, f_.table_scale);
+  }
+
+  // Gradient-magnitude modulation and Phong shading of a classified sample.
+  Rgba modulate_and_shade(Rgba c, const Vec3f& grad) const {
+    arith::GmFactors gm;
+    if (f_.gm_mode != GmMode::Off) {
+      const float mag = arith::gradient_magnitude(grad);
+      const float factor = f_.gm_mode == GmMode::Step
+                               ? (mag >= f_.gm_threshold ? 1.0f : 0.0f)
+                               : arith::table_lookup(f_.gm_table.data(), int(f_.gm_table.size()), mag, f_.gm_scale);
+      if (f_.gm_opacity) gm.opacity = factor;
+      if (f_.gm_diffuse) gm.diffuse = factor;
+      if (f_.gm_specular) gm.specular = factor;
+      if (f_.gm_opacity) c = arith::scale_rgba(c, gm.opacity);
+    }
+    if (f_.shading)
+      c = arith::shade_phong(c, grad, f_.lights.data(), int(f_.lights.size()), f_.material, f_.view_vector, gm);
+    return c;
+  }
+
+ private:
+  const FrameSetup& f_;
+  PaddedVolume vol_;
+  std::vector<Rgba> voxel_rgba_;
+  bool needs_gradient_ = false;
+};
+
+// The state each ray carries from plane to plane (the compositing buffer).
+struct RayState {
+  Rgba acc;
+  float extreme = 0;   // MIP / MinIP, and LMIP's fallback maximum
+  float local = 0;     // LMIP: the running local maximum above the threshold
+  float previous = 0;  // preintegration: the previous sample's value
+  bool any = false, done = false, above = false, has_previous = false;
+};
+
+// One kept sample into the ray's state, by compositing mode.
+void accumulate_value(const FrameSetup& f, RayState& r, float s) {
+  switch (f.mode) {
+    case CompositeMode::Mip:
+      r.extreme = r.any ? std::max(r.extreme, s) : s;
+      break;
+    case CompositeMode::MinIp:
+      r.extreme = r.any ? std::min(r.extreme, s) : s;
+      break;
+    case CompositeMode::Lmip:
+      r.extreme = r.any ? std::max(r.extreme, s) : s;
+      if (!r.above) {
+        if (s >= f.lmip_threshold) {
+          r.above = true;
+          r.local = s;
+        }
+      } else if (s >= r.local) {
+        r.local = s;
+      } else {
+        r.done = true;  // first local maximum above the threshold found
+      }
+      break;
+    default:
+      break;
+  }
+  r.any = true;
+}
+
+Rgba finish_ray(const FrameSetup& f, const RayState& r) {
+  switch (f.mode) {
+    case CompositeMode::FrontToBack:
+    case CompositeMode::BackToFront:
+      return r.acc;
+    default: {
+      if (!r.any) return {};
+      const float m = (f.mode == CompositeMode::Lmip && r.above ? r.local : r.extreme) * f.value_to_unit;
+      return {m, m, m, 1.0f};
+    }
+  }
+}
+
+bool alpha_mode(CompositeMode m) { return m == CompositeMode::FrontToBack || m == CompositeMode::BackToFront; }
+
+// Renders base-plane rows [v0, v1) into `out`.
+struct BandStats {
+  uint64_t samples = 0, composited = 0, rays = 0;
+};
+
+BandStats render_band(const Sampler& s, int v0, int v1, Image& out) {
+  const FrameSetup& f = s.frame();
+  const int width = f.base_width;
+  std::vector<RayState> rays(size_t(v1 - v0) * size_t(width));
+  std::vector<uint8_t> touched(rays.size(), 0);
+  // Three rows of samples (v-1, v, v+1), each with one column of margin.
+  std::vector<float> ring(size_t(3) * size_t(width + 2));
+  auto ring_row = [&](int v) { return ring.data() + size_t(((v % 3) + 3) % 3) * size_t(width + 2) + 1; };
+  BandStats st;
+  const bool reverse = f.mode == CompositeMode::BackToFront;
+  const bool gradient = s.needs_gradient();
+
+  for (int n = 0; n < f.planes; ++n) {
+    const int p = reverse ? f.planes - 1 - n : n;
+    const PlaneGeometry g = plane_geometry(f, p);
+    const int vs = std::max(v0, g.v_lo), ve = std::min(v1 - 1, g.v_hi);
+    const int us = g.u_lo, ue = g.u_hi;
+    if (vs > ve || us > ue) continue;
+    VPSIM_CHECK(us >= 0 && ue < width && g.v_lo >= 0 && g.v_hi < f.base_height);
+    auto fill = [&](int v) {
+      float* row = ring_row(v);
+      for (int u = us - 1; u <= ue + 1; ++u) row[u] = s.value(g, u, v);
+    };
+    const bool ring_needed = gradient && f.gradient == GradientEstimator::SampleGrid;
+    if (ring_needed) {
+      fill(vs - 1);
+      fill(vs);
+    }
+    for (int v = vs; v <= ve; ++v) {
+      if (ring_needed) fill(v + 1);
+      const float* row = ring_row(v);
+      const float* below = ring_row(v - 1);
+      const float* above = ring_row(v + 1);
+      const int64_t pj = g.pos_j(v);
+      RayState* line = rays.data() + size_t(v - v0) * size_t(width);
+      uint8_t* seen = touched.data() + size_t(v - v0) * size_t(width);
+      for (int u = us; u <= ue; ++u) {
+        RayState& r = line[u];
+        seen[u] = 1;
+        ++st.samples;
+        if (r.done) continue;
+        const float value = ring_needed ? row[u] : s.value(g, u, v);
+        const float previous = r.previous;
+        const bool had_previous = r.has_previous;
+        r.previous = value;
+        r.has_previous = true;
+        const float w = s.visibility(g.pos_i(u), pj, g.pos_k);
+        if (w == 0.0f) continue;
+        ++st.composited;
+        if (!alpha_mode(f.mode)) {
+          accumulate_value(f, r, value);
+          continue;
+        }
+        if (f.order == ClassifyOrder::Preintegrated && !had_previous) continue;  // no segment yet
+        Rgba c = s.classify(g, u, v, value, previous);
+        // A fully transparent black sample stays exactly zero through
+        // modulation, shading and compositing: skipping it changes no bit.
+        if (c.r == 0.0f && c.g == 0.0f && c.b == 0.0f && c.a == 0.0f) continue;
+        Vec3f grad;
+        if (gradient) {
+          grad = ring_needed ? s.gradient(g, u, v, row[u - 1], row[u + 1], below[u], above[u])
+                             : s.gradient(g, u, v, 0, 0, 0, 0);
+        }
+        c = s.modulate_and_shade(c, grad);
+        if (w != 1.0f) c = arith::scale_rgba(c, w);
+        if (reverse) {
+          arith::composite_back_to_front(r.acc, c);
+        } else {
+          arith::composite_front_to_back(r.acc, c);
+          if (f.early_termination > 0.0f && r.acc.a >= f.early_termination) r.done = true;
+        }
+      }
+    }
+  }
+  for (int v = v0; v < v1; ++v)
+    for (int u = 0; u < width; ++u) {
+      const size_t k = size_t(v - v0) * size_t(width) + size_t(u);
+      out.at(u, v) = finish_ray(f, rays[k]);
+      st.rays += touched[k];
+    }
+  return st;
+}
+
+constexpr int kBandRows = 16;
+
+}  // namespace
+
+GoldenResult render_golden(const FrameSetup& frame, const Volume& volume, int threads) {
+  const auto start = std::chrono::steady_clock::now();
+  VPSIM_CHECK_EQ(volume.voxels.size(), volume.voxel_count());
+  VPSIM_CHECK(frame.pdims[0] == volume.dims[frame.perm[0]] && frame.pdims[2] == volume.dims[frame.perm[2]]);
+  tbb::task_arena arena(threads > 0 ? threads : tbb::task_arena::automatic);
+  std::optional<Sampler> sampler_storage;
+  arena.execute([&] { sampler_storage.emplace(frame, volume); });
+  const Sampler& sampler = *sampler_storage;
+  GoldenResult result;
+  result.base_plane = Image(frame.base_width, frame.base_height);
+  const int bands = (frame.base_height + kBandRows - 1) / kBandRows;
+  std::vector<BandStats> band_stats(static_cast<size_t>(bands));
+  auto run_band = [&](int b) {
+    const int v0 = b * kBandRows, v1 = std::min(frame.base_height, v0 + kBandRows);
+    band_stats[size_t(b)] = render_band(sampler, v0, v1, result.base_plane);
+  };
+  arena.execute([&] {
+    tbb::parallel_for(tbb::blocked_range<int>(0, bands, 1), [&](const tbb::blocked_range<int>& r) {
+      for (int b = r.begin(); b != r.end(); ++b) run_band(b);
+    }, tbb::simple_partitioner());
+  });
+  for (const BandStats& s : band_stats) {
+    result.stats.samples += s.samples;
+    result.stats.composited += s.composited;
+    result.stats.rays += s.rays;
+  }
+  result.stats.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+SampleProbe probe_sample(const FrameSetup& frame, const Volume& volume, int u, int v, int plane) {
+  VPSIM_CHECK(plane >= 0 && plane < frame.planes);
+  const Sampler s(frame, volume);
+  const PlaneGeometry g = plane_geometry(frame, plane);
+  SampleProbe probe;
+  probe.inside = u >= g.u_lo && u <= g.u_hi && v >= g.v_lo && v <= g.v_hi;
+  if (!probe.inside) return probe;  // no sample there (and its neighbours are beyond the margin)
+  probe.value = s.value(g, u, v);
+  const Vec3f grad = s.gradient(g, u, v, s.value(g, u - 1, v), s.value(g, u + 1, v), s.value(g, u, v - 1),
+                                s.value(g, u, v + 1));
+  // Back from the permuted frame (+k along t) to object axes.
+  probe.gradient_object[frame.perm[0]] = grad.x;
+  probe.gradient_object[frame.perm[1]] = grad.y;
+  probe.gradient_object[frame.perm[2]] = frame.flip_k ? -grad.z : grad.z;
+  return probe;
+}
+
+}  // namespace vpsim
