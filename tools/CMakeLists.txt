@@ -4,3 +4,6 @@ target_link_libraries(vpsim PRIVATE vpsim_golden vpsim_outputs CLI11::CLI11 nloh
 
 add_executable(golden_bench bench/golden_bench.cpp)
 target_link_libraries(golden_bench PRIVATE vpsim_golden benchmark::benchmark)
+
+add_executable(sim_bench bench/sim_bench.cpp)
+target_link_libraries(sim_bench PRIVATE vpsim_sim benchmark::benchmark)

@@ -1,1 +1,260 @@
-int main(){return 0;}
+// vpsim: the command line. The only file that includes CLI11 (slow to compile).
+//
+// Exit codes: 0 ok; 1 internal error; 2 bad input or usage; 3 `compare`
+// found a difference; 130 / 143 interrupted by SIGINT / SIGTERM.
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "golden/builtin.h"
+#include "golden/errors.h"
+#include "golden/frame.h"
+#include "golden/raycaster.h"
+#include "golden/scene.h"
+#include "golden/volume.h"
+#include "golden/warp.h"
+#include "traces/atomic_file.h"
+#include "traces/image_io.h"
+#include "traces/summary.h"
+
+namespace {
+
+using namespace vpsim;
+namespace fs = std::filesystem;
+
+constexpr int kExitInternal = 1, kExitInput = 2, kExitDiffer = 3;
+
+// --- small formatting helpers ---
+std::string num(double v, int precision = 6) {
+  std::ostringstream s;
+  s << std::setprecision(precision) << v;
+  return s.str();
+}
+
+template <typename T, size_t N>
+std::string join(const std::array<T, N>& a, const char* sep, int precision = 6) {
+  std::string s;
+  for (size_t i = 0; i < N; ++i) s += (i ? sep : "") + num(double(a[i]), precision);
+  return s;
+}
+
+// The command line as a shell would need it typed again.
+std::string shell_quote(const std::string& arg) {
+  const bool plain = !arg.empty() && arg.find_first_not_of(
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_-+=./:,@%") == std::string::npos;
+  if (plain) return arg;
+  std::string q = "'";
+  for (char c : arg) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+std::string command_line(int argc, char** argv) {
+  std::string s;
+  for (int i = 0; i < argc; ++i) s += (i ? " " : "") + shell_quote(argv[i]);
+  return s;
+}
+
+std::string one_line(std::string s) {
+  std::replace_if(s.begin(), s.end(), [](char c) { return c == '\n' || c == '\r'; }, ' ');
+  return s;
+}
+
+// Errors are one line on stderr, whatever the message holds.
+void print_error(const char* kind, const std::string& message) {
+  std::cerr << "vpsim: " << kind << ": " << one_line(message) << std::endl;
+}
+
+// --- vpsim golden ---
+struct GoldenArgs {
+  std::string scene_file, volume, out;
+  std::vector<std::string> params;
+  int threads = 0;
+};
+
+int run_golden(const GoldenArgs& args, const std::string& command) {
+  // A bad --out is found before a long render, not after it.
+  std::error_code ec;
+  if (fs::exists(args.out, ec) && !fs::is_directory(args.out, ec))
+    fail_input("--out " + args.out + " exists and is not a directory");
+
+  Scene scene = args.scene_file.empty() ? default_scene(args.params)
+                                        : load_scene_file(args.scene_file, args.params);
+  if (!args.volume.empty()) scene.volume.source = args.volume;
+
+  VolumeLoadOptions options;
+  options.bits = scene.volume.bits;
+  options.window = scene.volume.window;
+  options.spacing = scene.volume.spacing;
+  options.max_bytes = uint64_t(scene.volume.max_mib * double(1 << 20));
+  const Volume volume = load_volume(scene.volume.source, options);
+  const FrameSetup frame = make_frame(scene, volume);
+  const GoldenResult result = render_golden(frame, volume, args.threads);
+  const Image image = warp_to_image(result.base_plane, frame);
+
+  // Everything is written at the end, as one set: an error leaves no files.
+  fs::create_directories(args.out, ec);
+  if (ec) fail_input("cannot create output directory " + args.out + ": " + ec.message());
+  FileSet files;
+  const auto write = [&](const char* name, const auto& writer) {
+    const std::string path = (fs::path(args.out) / name).string();
+    writer(path);
+    files.add(path);
+  };
+  write("base_plane.exr", [&](const std::string& p) { write_exr(p, result.base_plane); });
+  write("image.exr", [&](const std::string& p) { write_exr(p, image); });
+  write("image.png", [&](const std::string& p) { write_png(p, image); });
+
+  const std::string toml = "# Resolved scene (every key, with the value used) of:\n#   " + one_line(command) +
+                           "\n# Render it again with: vpsim golden --scene <this file> --out DIR\n\n" +
+                           scene_to_toml(scene);
+  write("scene.toml", [&](const std::string& p) { write_text_atomic(p, toml); });
+
+  GoldenRun run;
+  run.command = command;
+  run.scene_source = args.scene_file.empty() ? "<default>" : args.scene_file;
+  run.volume = &volume;
+  run.frame = &frame;
+  run.stats = result.stats;
+  run.threads = args.threads > 0 ? args.threads : int(std::max(1u, std::thread::hardware_concurrency()));
+  for (const std::string& p : files.paths()) run.outputs.push_back(fs::path(p).filename().string());
+  run.outputs.push_back("summary.json");
+  write("summary.json", [&](const std::string& p) { write_text_atomic(p, golden_summary_json(run)); });
+  files.commit();
+
+  const GoldenStats& s = result.stats;
+  std::cout << "golden: " << image.width << "x" << image.height << " image, " << s.samples << " samples in "
+            << num(s.wall_s, 3) << " s (" << num(samples_per_s(s) / 1e6, 3) << " M samples/s, " << run.threads
+            << " threads) -> " << args.out << "\n";
+  for (const std::string& p : files.paths()) std::cout << "  " << p << "\n";
+  return 0;
+}
+
+// --- vpsim info ---
+int run_info(const std::string& spec) {
+  const Volume v = load_volume(spec);
+  uint16_t lo = 0, hi = 0;
+  if (!v.voxels.empty()) {
+    const auto [mn, mx] = std::minmax_element(v.voxels.begin(), v.voxels.end());
+    lo = *mn;
+    hi = *mx;
+  }
+  std::cout << "source: " << v.source << "\n"
+            << "source type: " << v.source_type << "\n"
+            << "dims: " << join(v.dims, " x ") << "\n"
+            << "voxels: " << v.voxel_count() << "\n"
+            << "spacing: " << join(v.spacing, " x ", 9) << " mm\n"
+            << "bits: " << v.bits << "\n"
+            << "window: " << join(v.window, " .. ", 9) << " (source values mapped to 0 .. " << v.max_value()
+            << ")\n"
+            << "voxel range: " << lo << " .. " << hi << "\n"
+            << "source range: " << join(v.source_range, " .. ", 9) << "\n";
+  return 0;
+}
+
+// --- vpsim compare ---
+std::string rgba_text(const arith::Rgba& p) {
+  return num(p.r, 9) + " " + num(p.g, 9) + " " + num(p.b, 9) + " " + num(p.a, 9);
+}
+
+int run_compare(const std::string& path_a, const std::string& path_b) {
+  const Image a = read_image(path_a), b = read_image(path_b);
+  const ImageComparison c = compare_images(a, b);
+  if (!c.same_size)
+    fail_input("images differ in size: " + path_a + " is " + std::to_string(a.width) + "x" +
+               std::to_string(a.height) + ", " + path_b + " is " + std::to_string(b.width) + "x" +
+               std::to_string(b.height));
+  if (c.bit_exact) {
+    std::cout << "bit-exact\n";
+    return 0;
+  }
+  const char* channel = "rgba";
+  std::cout << "differ: " << c.differing_pixels << " of " << a.pixels.size() << " pixels\n"
+            << "first difference at (" << c.first_x << ", " << c.first_y << ")\n"
+            << "  A " << path_a << ": " << rgba_text(c.first_a) << "\n"
+            << "  B " << path_b << ": " << rgba_text(c.first_b) << "\n"
+            << "PSNR: " << num(c.psnr, 4) << " dB\n"
+            << "max error: " << num(c.max_error, 9) << " at (" << c.max_x << ", " << c.max_y << ") channel "
+            << c.max_channel << " (" << channel[std::clamp(c.max_channel, 0, 3)] << ")\n"
+            << "mean error: " << num(c.mean_error, 9) << "\n";
+  return kExitDiffer;
+}
+
+int run(int argc, char** argv) {
+  CLI::App app{"vpsim: cycle-level simulator of VolumePro-style volume-raycasting hardware", "vpsim"};
+  app.set_version_flag("--version", vpsim_version());
+  app.require_subcommand(1);
+  app.footer("Exit codes: 0 ok, 1 internal error, 2 bad input, 3 compare found a difference, "
+             "130/143 interrupted.");
+
+  GoldenArgs golden;
+  CLI::App* golden_cmd = app.add_subcommand("golden", "Render a scene with the golden raycaster");
+  golden_cmd->add_option("--scene", golden.scene_file, "Scene file (TOML); default: the built-in default scene")
+      ->type_name("FILE");
+  golden_cmd->add_option("--volume", golden.volume, "Volume file or spec; replaces volume.source (see docs/volumes.md)")
+      ->type_name("SPEC");
+  golden_cmd->add_option("-p,--param", golden.params, "Override a scene key, e.g. -p view.width=256 (repeatable)")
+      ->type_name("KEY=VALUE")
+      ->allow_extra_args(false)  // one value per -p, so it never swallows other arguments
+      ->check([](const std::string& kv) {
+        const size_t eq = kv.find('=');
+        return eq == std::string::npos || eq == 0 ? "expected KEY=VALUE, got '" + kv + "'" : std::string();
+      });
+  golden_cmd->add_option("--threads", golden.threads, "Host threads; 0 = all (the image is the same for any count)")
+      ->type_name("N")
+      ->check(CLI::Range(0, 4096));
+  golden_cmd->add_option("--out", golden.out,
+                         "Output directory (created): base_plane.exr, image.exr, image.png, scene.toml, summary.json")
+      ->type_name("DIR")
+      ->required();
+  golden_cmd->footer("On any error nothing is written.");
+
+  std::string info_volume;
+  CLI::App* info_cmd = app.add_subcommand("info", "Describe a volume: dims, type, spacing, bits, window, ranges");
+  info_cmd->add_option("VOLUME", info_volume, "Volume file or spec (builtin:NAME?key=value...)")->type_name("SPEC")->required();
+  info_cmd->footer("Built-in volumes:\n" + builtin_help());
+
+  std::string compare_a, compare_b;
+  CLI::App* compare_cmd = app.add_subcommand("compare", "Compare two images bit for bit");
+  compare_cmd->add_option("A", compare_a, "First image")->type_name("FILE")->required();
+  compare_cmd->add_option("B", compare_b, "Second image")->type_name("FILE")->required();
+  compare_cmd->footer("Prints 'bit-exact' and exits 0, or the first difference and error figures and exits 3;\n"
+                      "exits 2 if an image cannot be read or the sizes differ.");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    print_error("error", e.what());
+    return kExitInput;
+  }
+
+  if (*golden_cmd) return run_golden(golden, command_line(argc, argv));
+  if (*info_cmd) return run_info(info_volume);
+  if (*compare_cmd) return run_compare(compare_a, compare_b);
+  throw InternalError("no command ran");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  install_cleanup_signal_handlers();
+  try {
+    return run(argc, argv);
+  } catch (const InputError& e) {
+    print_error("error", e.what());
+    return kExitInput;
+  } catch (const InternalError& e) {
+    print_error("internal error", e.what());
+    return kExitInternal;
+  } catch (const std::exception& e) {
+    print_error("internal error", e.what());
+    return kExitInternal;
+  }
+}

@@ -5,4 +5,5 @@ add_library(vpsim_outputs STATIC
   summary.cpp        # JSON summaries
 )
 target_include_directories(vpsim_outputs PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_definitions(vpsim_outputs PRIVATE VPSIM_VERSION="${PROJECT_VERSION}")
 target_link_libraries(vpsim_outputs PUBLIC vpsim_golden PRIVATE OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json)

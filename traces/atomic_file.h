@@ -1,0 +1,50 @@
+// Output files appear whole or not at all. Each is written under a temporary
+// name in its own directory (`<path>.tmp.<pid>`), flushed to disk and renamed
+// into place, so a reader never sees half a file and a failed or interrupted
+// run leaves nothing behind. Temporaries in flight are registered so that a
+// SIGINT/SIGTERM handler can remove them before the process exits.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace vpsim {
+
+// Writes `text` to `path` atomically. Throws InputError naming the path on
+// any failure (directory missing or not writable, disk full, ...).
+void write_text_atomic(const std::string& path, const std::string& text);
+
+// For writers that need a file name (image libraries): calls write(tmp_path),
+// which must create and close tmp_path, then syncs it and renames it to
+// `path`. If write throws, or the file cannot be synced or renamed, the
+// temporary is removed and the error propagates (InputError naming `path`
+// for file-system failures).
+void with_atomic_file(const std::string& path, const std::function<void(const std::string& tmp_path)>& write);
+
+// Several files that appear together or not at all. Each is written
+// atomically by its own writer and then add()ed; if the set is destroyed
+// before commit() (an exception), or the process is interrupted, the files
+// added so far are removed again.
+class FileSet {
+ public:
+  FileSet() = default;
+  FileSet(const FileSet&) = delete;
+  FileSet& operator=(const FileSet&) = delete;
+  ~FileSet();
+
+  void add(const std::string& path);  // a file just written in full
+  void commit();                      // keep them all
+  const std::vector<std::string>& paths() const { return paths_; }
+
+ private:
+  std::vector<std::string> paths_;
+  std::vector<int> slots_;  // cleanup-registry slots of paths_
+  bool committed_ = false;
+};
+
+// Installs SIGINT and SIGTERM handlers that unlink every registered file and
+// exit with 128 + signal (130, 143). Call once, early in main.
+void install_cleanup_signal_handlers();
+
+}  // namespace vpsim
