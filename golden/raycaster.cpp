@@ -381,9 +381,20 @@ GoldenResult render_golden(const FrameSetup& frame, const Volume& volume, int th
   return result;
 }
 
-SampleProbe probe_sample(const FrameSetup& frame, const Volume& volume, int u, int v, int plane) {
+struct SampleProber::Impl {
+  Impl(const FrameSetup& f, const Volume& v) : frame(f), sampler(f, v) {}
+  const FrameSetup& frame;
+  Sampler sampler;
+};
+
+SampleProber::SampleProber(const FrameSetup& frame, const Volume& volume)
+    : impl_(std::make_unique<Impl>(frame, volume)) {}
+SampleProber::~SampleProber() = default;
+
+SampleProbe SampleProber::operator()(int u, int v, int plane) const {
+  const FrameSetup& frame = impl_->frame;
+  const Sampler& s = impl_->sampler;
   VPSIM_CHECK(plane >= 0 && plane < frame.planes);
-  const Sampler s(frame, volume);
   const PlaneGeometry g = plane_geometry(frame, plane);
   SampleProbe probe;
   probe.inside = u >= g.u_lo && u <= g.u_hi && v >= g.v_lo && v <= g.v_hi;
@@ -396,6 +407,10 @@ SampleProbe probe_sample(const FrameSetup& frame, const Volume& volume, int u, i
   probe.gradient_object[frame.perm[1]] = grad.y;
   probe.gradient_object[frame.perm[2]] = frame.flip_k ? -grad.z : grad.z;
   return probe;
+}
+
+SampleProbe probe_sample(const FrameSetup& frame, const Volume& volume, int u, int v, int plane) {
+  return SampleProber(frame, volume)(u, v, plane);
 }
 
 }  // namespace vpsim

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 
 #include "frame.h"
 #include "image.h"
@@ -35,5 +36,17 @@ struct SampleProbe {
   std::array<double, 3> gradient_object{0, 0, 0};
 };
 SampleProbe probe_sample(const FrameSetup& frame, const Volume& volume, int u, int v, int plane);
+
+// The same, for many probes of one frame: prepares the volume once.
+class SampleProber {
+ public:
+  SampleProber(const FrameSetup& frame, const Volume& volume);
+  ~SampleProber();
+  SampleProbe operator()(int u, int v, int plane) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 }  // namespace vpsim

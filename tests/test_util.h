@@ -1,0 +1,110 @@
+// Shared helpers for tests: small volumes made in memory, a golden render in
+// one call, PSNR, NaN checks and optional image dumps for debugging.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "golden/frame.h"
+#include "golden/image.h"
+#include "golden/raycaster.h"
+#include "golden/scene.h"
+#include "golden/volume.h"
+#include "golden/warp.h"
+
+namespace vpsim::test {
+
+using Rgb = std::array<double, 3>;
+
+// A volume from a function of the voxel index (x, y, z), in voxel value
+// units; values are rounded to nearest and clamped to [0, max].
+inline Volume make_volume(std::array<int, 3> dims, std::array<double, 3> spacing, int bits,
+                          const std::function<double(int, int, int)>& value) {
+  Volume v;
+  v.dims = dims;
+  v.spacing = spacing;
+  v.bits = bits;
+  v.voxels.resize(v.voxel_count());
+  const double max = v.max_value();
+  for (int z = 0; z < dims[2]; ++z)
+    for (int y = 0; y < dims[1]; ++y)
+      for (int x = 0; x < dims[0]; ++x)
+        v.voxels[v.index(x, y, z)] = uint16_t(std::clamp(std::round(value(x, y, z)), 0.0, max));
+  v.source = "memory";
+  v.source_type = "builtin";
+  v.source_range = {0, max};
+  v.window = {0, max};
+  return v;
+}
+
+inline Volume constant_volume(std::array<int, 3> dims, int value, int bits = 8,
+                              std::array<double, 3> spacing = {1, 1, 1}) {
+  return make_volume(dims, spacing, bits, [=](int, int, int) { return double(value); });
+}
+
+// Transfer function: transparent below `lo`, opacity ramping linearly to
+// `amax` at `hi` and staying there; colour ramps from c0 to c1 over [lo, hi].
+inline std::vector<TfPoint> ramp_tf(double lo, double hi, double amax, Rgb c0 = {1, 0.6, 0.3},
+                                    Rgb c1 = {0.9, 0.9, 1.0}) {
+  return {{0, c0[0], c0[1], c0[2], 0}, {lo, c0[0], c0[1], c0[2], 0}, {hi, c1[0], c1[1], c1[2], amax},
+          {1, c1[0], c1[1], c1[2], amax}};
+}
+
+struct Rendered {
+  FrameSetup frame;
+  GoldenResult golden;
+  Image final_image;
+};
+
+// make_frame -> render_golden -> warp_to_image.
+inline Rendered render(const Scene& scene, const Volume& volume, int threads = 1) {
+  Rendered r;
+  r.frame = make_frame(scene, volume);
+  r.golden = render_golden(r.frame, volume, threads);
+  r.final_image = warp_to_image(r.golden.base_plane, r.frame);
+  return r;
+}
+
+inline std::vector<Rgb> rgb_of(const Image& image) {
+  std::vector<Rgb> out;
+  out.reserve(image.pixels.size());
+  for (const arith::Rgba& p : image.pixels) out.push_back({p.r, p.g, p.b});
+  return out;
+}
+
+// PSNR = 20 log10(1 / RMS) over the RGB channels of two equal-sized images.
+inline double psnr(const std::vector<Rgb>& a, const std::vector<Rgb>& b) {
+  if (a.size() != b.size() || a.empty()) return -1e9;
+  double sum = 0;
+  for (size_t i = 0; i < a.size(); ++i)
+    for (int k = 0; k < 3; ++k) sum += (a[i][k] - b[i][k]) * (a[i][k] - b[i][k]);
+  const double rms = std::sqrt(sum / (3.0 * double(a.size())));
+  return rms > 0 ? 20 * std::log10(1 / rms) : 1e9;
+}
+
+inline bool any_nan(const Image& image) {
+  for (const arith::Rgba& p : image.pixels)
+    if (std::isnan(p.r) || std::isnan(p.g) || std::isnan(p.b) || std::isnan(p.a)) return true;
+  return false;
+}
+
+// When VPSIM_TEST_DUMP names a directory, writes `name`.ppm there (debugging aid).
+inline void dump_ppm(const std::string& name, int width, int height, const std::vector<Rgb>& rgb) {
+  const char* dir = std::getenv("VPSIM_TEST_DUMP");
+  if (!dir || rgb.size() != size_t(width) * size_t(height)) return;
+  const std::string path = std::string(dir) + "/" + name + ".ppm";
+  if (FILE* f = std::fopen(path.c_str(), "wb")) {
+    std::fprintf(f, "P6\n%d %d\n255\n", width, height);
+    for (const Rgb& p : rgb)
+      for (int k = 0; k < 3; ++k) std::fputc(int(std::lround(std::clamp(p[k], 0.0, 1.0) * 255)), f);
+    std::fclose(f);
+  }
+}
+
+}  // namespace vpsim::test
