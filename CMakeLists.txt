@@ -24,6 +24,7 @@ endif()
 include(cmake/Dependencies.cmake)
 
 enable_testing()
+add_subdirectory(sim)
 add_subdirectory(golden)
 add_subdirectory(traces)
 add_subdirectory(tools)

@@ -1,0 +1,148 @@
+// Fifo<T>: a bounded hardware FIFO with register semantics and no commit phase.
+//
+// Rules (docs/sim.md), for one producer unit and one consumer unit per FIFO:
+// - An entry pushed in cycle t is visible to the consumer from cycle t+1 on.
+// - Space: a push in cycle t needs (occupancy at the start of t) + (pushes in t) <
+//   capacity. A pop in cycle t frees its slot only in t+1.
+// Together these make every result independent of the order in which the units of
+// a cycle are evaluated. Consequence: one push and one pop per cycle need capacity
+// >= 2; with capacity 1 the slot is busy for two cycles and throughput halves.
+//
+// How: every slot of the ring carries `ready`, the first cycle in which its content
+// may be used: an entry from the cycle after its push, a free slot from the cycle
+// after its pop. A full slot also has bit 63 set, so can_push() and can_pop() each
+// read a single slot (tail or head) and no occupancy count; nothing runs between
+// cycles and there is no per-cycle bookkeeping.
+//
+// Not copyable or movable: Registry and Stats keep pointers into it. Keep FIFOs as
+// named members, or in a std::deque / behind std::unique_ptr.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "sim/clock.h"
+#include "sim/error.h"
+
+namespace vpsim::sim {
+
+template <class T>
+class Fifo {
+ public:
+  Fifo(const Clock& clock, std::string name, size_t capacity, unsigned bits_per_entry)
+      : clock_(&clock), name_(std::move(name)), capacity_(uint32_t(capacity)),
+        storage_bits_(uint64_t(capacity) * bits_per_entry), ring_(capacity) {
+    if (capacity == 0 || capacity > (size_t(1) << 31))
+      throw SimError("fifo '" + name_ + "': capacity " + std::to_string(capacity) + " is not in [1, 2^31]");
+  }
+  Fifo(const Fifo&) = delete;
+  Fifo& operator=(const Fifo&) = delete;
+
+  // ---- consumer side
+  // A free slot's `ready - kFull` wraps past any cycle, so only entries pass.
+  bool can_pop() const { return ring_[head_].ready - kFull <= clock_->now; }
+  const T& front() const {
+    if (!can_pop()) fail_empty("front");
+    return ring_[head_].value;
+  }
+  T pop() {
+    if (!can_pop()) fail_empty("pop");
+    Slot& s = ring_[head_];
+    s.ready = clock_->now + 1;  // free from the next cycle on
+    head_ = next(head_);
+    ++pops_;
+    return std::move(s.value);
+  }
+
+  // ---- producer side
+  // A full slot's `ready` has bit 63 set and exceeds any cycle.
+  bool can_push() const { return ring_[tail_].ready <= clock_->now; }
+  // Free slots this cycle: capacity - (occupancy at cycle start + pushes this cycle).
+  size_t space() const { return capacity_ - used(); }
+  void push(T v) {
+    if (!can_push()) fail_full();
+    Slot& s = ring_[tail_];
+    s.value = std::move(v);
+    s.ready = kFull | (clock_->now + 1);  // visible from the next cycle on
+    tail_ = next(tail_);
+    ++pushes_;
+    // Free slots ready for a push are a prefix of the ring from the tail (pops go in
+    // ring order; full slots follow). More than peak_ slots are in use iff the slot
+    // C - peak_ - 1 after the tail is not among them: one load; used() only when the
+    // peak grows, at most C times.
+    if (peak_ < capacity_) {
+      uint32_t j = tail_ + (capacity_ - 1 - uint32_t(peak_));
+      if (j >= capacity_) j -= capacity_;
+      if (ring_[j].ready > clock_->now) peak_ = used();
+    }
+  }
+
+  // Entries held now. Between cycles (after every unit ran, before ++now) this is
+  // the end-of-cycle occupancy, independent of evaluation order: sample it there.
+  size_t size() const { return size_t(pushes_ - pops_); }
+  bool empty() const { return pushes_ == pops_; }
+
+  const std::string& name() const { return name_; }
+  size_t capacity() const { return capacity_; }
+  uint64_t storage_bits() const { return storage_bits_; }
+  // Counters; stable addresses, read by Stats at snapshot time.
+  const uint64_t& pushes() const { return pushes_; }
+  const uint64_t& pops() const { return pops_; }
+  // Most slots in use in any cycle (held at its start + pushed during it).
+  const uint64_t& peak_occupancy() const { return peak_; }
+
+  // One line for dumps: "3/4 entries, front visible".
+  std::string describe() const {
+    std::string s = std::to_string(size()) + "/" + std::to_string(capacity_) + " entries";
+    if (!empty()) s += can_pop() ? ", front visible" : ", front pushed this cycle";
+    return s;
+  }
+
+ private:
+  static constexpr uint64_t kFull = uint64_t(1) << 63;
+  struct Slot {
+    T value{};
+    uint64_t ready = 0;  // free since before cycle 0
+  };
+
+  uint32_t next(uint32_t i) const { return i + 1 == capacity_ ? 0 : i + 1; }
+  // Slots in use this cycle: entries held + slots popped this cycle. The latter are
+  // the free slots just before the head that are ready next cycle (pops go in ring
+  // order), so this reads one slot per pop of this cycle, usually 0 or 1.
+  size_t used() const {
+    const uint64_t popped_now = clock_->now + 1;
+    size_t u = size();
+    for (uint32_t i = head_; u < capacity_; ++u) {
+      i = (i == 0 ? capacity_ : i) - 1;
+      if (ring_[i].ready != popped_now) break;
+    }
+    return u;
+  }
+
+  [[noreturn, gnu::cold, gnu::noinline]] void fail_full() const {
+    const size_t popped = used() - size();
+    throw SimError("fifo '" + name_ + "': push into a full fifo at cycle " + std::to_string(clock_->now) +
+                   " (occupancy " + std::to_string(size()) + "/" + std::to_string(capacity_) +
+                   (popped ? ", " + std::to_string(popped) + " popped this cycle: free next cycle)" : ")"));
+  }
+  [[noreturn, gnu::cold, gnu::noinline]] void fail_empty(const char* op) const {
+    throw SimError("fifo '" + name_ + "': " + op + " with no visible entry at cycle " +
+                   std::to_string(clock_->now) + " (occupancy " + std::to_string(size()) + "/" +
+                   std::to_string(capacity_) +
+                   (!empty() ? ", entries pushed this cycle are visible next cycle)" : ")"));
+  }
+
+  const Clock* clock_;
+  std::string name_;
+  uint32_t capacity_;
+  uint64_t storage_bits_;
+  std::vector<Slot> ring_;
+  uint32_t head_ = 0;  // oldest entry
+  uint32_t tail_ = 0;  // next slot to fill
+  uint64_t pushes_ = 0, pops_ = 0, peak_ = 0;
+};
+
+}  // namespace vpsim::sim

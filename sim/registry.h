@@ -1,0 +1,71 @@
+// Registry: the components of one model, for the watchdog's dump and the end-of-run
+// stats. FIFOs, SRAMs and delay lines register once; that also enters their counters
+// into Stats as "<name>.pushes", "<name>.storage_bits", ... Units register a describe
+// callback that returns their state as text. Nothing here runs per cycle.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <unordered_set>
+#include <vector>
+
+#include "sim/delay.h"
+#include "sim/fifo.h"
+#include "sim/sram.h"
+#include "sim/stats.h"
+
+namespace vpsim::sim {
+
+class Registry {
+ public:
+  explicit Registry(Stats& stats) : stats_(&stats) {}
+
+  template <class T>
+  void add(const Fifo<T>& f) {
+    add_component("fifo", f.name(), [&f] { return f.describe(); });
+    stats_->add_counter(f.name() + ".pushes", "entries", "entries pushed", &f.pushes());
+    stats_->add_counter(f.name() + ".pops", "entries", "entries popped", &f.pops());
+    stats_->add_counter(f.name() + ".peak_occupancy", "entries",
+                        "most slots in use in one cycle (held at its start + pushed in it)", &f.peak_occupancy());
+    stats_->add_value(f.name() + ".capacity", "entries", "slots", [&f] { return double(f.capacity()); });
+    stats_->add_value(f.name() + ".storage_bits", "bits", "on-chip storage: capacity x entry width",
+                      [&f] { return double(f.storage_bits()); });
+  }
+
+  template <class T>
+  void add(const Sram<T>& s) {
+    add_component("sram", s.name(), [&s] { return s.describe(); });
+    stats_->add_counter(s.name() + ".reads", "accesses", "reads through the read ports", &s.reads());
+    stats_->add_counter(s.name() + ".writes", "accesses", "writes through the write ports", &s.writes());
+    stats_->add_counter(s.name() + ".storage_bits", "bits", "on-chip storage: entries x entry width",
+                        &s.storage_bits());
+  }
+
+  template <class T>
+  void add(const Delay<T>& d) {
+    add_component("delay", d.name(), [&d] { return d.describe(); });
+    stats_->add_counter(d.name() + ".pushes", "values", "values entered into the pipeline", &d.pushes());
+  }
+
+  // A unit: its state as one line of text (what it waits for, what it holds).
+  void add_unit(const std::string& name, std::function<std::string()> describe) {
+    add_component("unit", name, std::move(describe));
+  }
+
+  // Every component, in registration order: "  fifo  chain.q6  4/4 entries, ...".
+  std::string dump() const;
+  Stats& stats() const { return *stats_; }
+
+ private:
+  struct Component {
+    std::string kind, name;
+    std::function<std::string()> describe;
+  };
+  void add_component(std::string kind, const std::string& name, std::function<std::string()> describe);
+
+  Stats* stats_;
+  std::vector<Component> components_;
+  std::unordered_set<std::string> names_;
+};
+
+}  // namespace vpsim::sim

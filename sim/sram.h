@@ -1,0 +1,130 @@
+// Sram<T>: an on-chip memory with a fixed number of read and write ports per cycle.
+//
+// Rules (docs/sim.md):
+// - read(addr) in cycle t returns the value as of the start of t: a write in t is
+//   staged and lands in t+1, whatever order the units of t run in. The staging list
+//   holds at most write_ports entries and is applied lazily by the first access in a
+//   later cycle, so nothing runs between cycles.
+// - More than read_ports reads or write_ports writes in one cycle, two writes to one
+//   address in one cycle, or an address >= entries: SimError.
+// Separate read and write ports (a two-port SRAM); a shared read/write port is not
+// modelled. Not copyable or movable: Registry and Stats keep pointers into it.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "sim/clock.h"
+#include "sim/error.h"
+
+namespace vpsim::sim {
+
+template <class T>
+class Sram {
+ public:
+  Sram(const Clock& clock, std::string name, size_t entries, unsigned bits_per_entry, unsigned read_ports,
+       unsigned write_ports)
+      : clock_(&clock), name_(std::move(name)), entries_(entries), bits_per_entry_(bits_per_entry),
+        read_ports_(read_ports), write_ports_(write_ports), storage_bits_(uint64_t(entries) * bits_per_entry),
+        data_(entries), staged_(write_ports) {
+    if (entries == 0 || read_ports == 0)
+      throw SimError("sram '" + name_ + "': needs at least one entry and one read port");
+  }
+  Sram(const Sram&) = delete;
+  Sram& operator=(const Sram&) = delete;
+
+  T read(size_t addr) {
+    land_staged();
+    const uint64_t now = clock_->now;
+    if (read_cycle_ != now) {
+      read_cycle_ = now;
+      reads_this_cycle_ = 0;
+    }
+    if (reads_this_cycle_ == read_ports_) fail_ports("read", addr, read_ports_);
+    if (addr >= entries_) fail_address("read", addr);
+    ++reads_this_cycle_;
+    ++reads_;
+    return data_[addr];
+  }
+
+  void write(size_t addr, T value) {
+    land_staged();
+    if (staged_count_ == write_ports_) fail_ports("write", addr, write_ports_);
+    if (addr >= entries_) fail_address("write", addr);
+    for (unsigned i = 0; i < staged_count_; ++i)
+      if (staged_[i].addr == addr) fail_address("second write in one cycle to", addr);
+    staged_[staged_count_++] = Staged{addr, std::move(value)};
+    staged_cycle_ = clock_->now;
+    ++writes_;
+  }
+
+  // Debug and set-up access, no ports, not counted. peek: the value a read would
+  // return this cycle. preload: lands at once (table loads before a frame starts).
+  T peek(size_t addr) const {
+    if (addr >= entries_) fail_address("peek", addr);
+    if (staged_cycle_ != clock_->now)
+      for (unsigned i = 0; i < staged_count_; ++i)
+        if (staged_[i].addr == addr) return staged_[i].value;
+    return data_[addr];
+  }
+  void preload(size_t addr, T value) {
+    land_staged();
+    if (addr >= entries_) fail_address("preload", addr);
+    data_[addr] = std::move(value);
+  }
+
+  const std::string& name() const { return name_; }
+  size_t entries() const { return entries_; }
+  unsigned bits_per_entry() const { return bits_per_entry_; }
+  unsigned read_ports() const { return read_ports_; }
+  unsigned write_ports() const { return write_ports_; }
+  const uint64_t& storage_bits() const { return storage_bits_; }
+  const uint64_t& reads() const { return reads_; }
+  const uint64_t& writes() const { return writes_; }
+
+  std::string describe() const {
+    return std::to_string(entries_) + " x " + std::to_string(bits_per_entry_) + " bits, " +
+           std::to_string(reads_) + " reads, " + std::to_string(writes_) + " writes";
+  }
+
+ private:
+  struct Staged {
+    size_t addr = 0;
+    T value{};
+  };
+
+  // Writes staged in an earlier cycle land now (the clock only moves forward).
+  void land_staged() {
+    if (staged_count_ == 0 || staged_cycle_ == clock_->now) return;
+    for (unsigned i = 0; i < staged_count_; ++i) data_[staged_[i].addr] = std::move(staged_[i].value);
+    staged_count_ = 0;
+  }
+
+  [[noreturn, gnu::cold, gnu::noinline]] void fail_ports(const char* op, size_t addr, unsigned ports) const {
+    throw SimError("sram '" + name_ + "': " + op + " of address " + std::to_string(addr) + " at cycle " +
+                   std::to_string(clock_->now) + " exceeds its " + std::to_string(ports) + " " + op + " port" +
+                   (ports == 1 ? "" : "s"));
+  }
+  [[noreturn, gnu::cold, gnu::noinline]] void fail_address(const char* op, size_t addr) const {
+    throw SimError("sram '" + name_ + "': " + op + " address " + std::to_string(addr) + " at cycle " +
+                   std::to_string(clock_->now) + " (entries " + std::to_string(entries_) + ")");
+  }
+
+  const Clock* clock_;
+  std::string name_;
+  size_t entries_;
+  unsigned bits_per_entry_, read_ports_, write_ports_;
+  uint64_t storage_bits_;
+  std::vector<T> data_;
+  std::vector<Staged> staged_;  // write_ports slots, staged_count_ in use
+  unsigned staged_count_ = 0;
+  uint64_t staged_cycle_ = 0;
+  uint64_t read_cycle_ = UINT64_MAX;
+  unsigned reads_this_cycle_ = 0;
+  uint64_t reads_ = 0, writes_ = 0;
+};
+
+}  // namespace vpsim::sim

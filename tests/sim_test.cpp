@@ -1,0 +1,508 @@
+// The simulation kernel (sim/): FIFO register semantics and space rule, SRAM ports,
+// delay lines, stall injection, watchdog, stats, and the example chain's order
+// independence.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "sim/clock.h"
+#include "sim/delay.h"
+#include "sim/error.h"
+#include "sim/example_chain.h"
+#include "sim/fifo.h"
+#include "sim/registry.h"
+#include "sim/sram.h"
+#include "sim/stall.h"
+#include "sim/stats.h"
+#include "sim/watchdog.h"
+
+namespace vpsim::sim {
+namespace {
+
+using example::Chain;
+using example::Word;
+
+bool contains(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+// The message of the SimError that f throws ("" if none).
+template <class F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const SimError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// Values 0..n-1 through the six stages.
+std::vector<Word> expected_output(Word n) {
+  std::vector<Word> out;
+  for (Word i = 0; i < n; ++i) {
+    Word v = i;
+    for (unsigned k = 0; k < Chain::kStages; ++k) v = example::stage_fn(v, k);
+    out.push_back(v);
+  }
+  return out;
+}
+
+struct ChainResult {
+  std::vector<Word> output;
+  uint64_t cycles;
+};
+
+template <bool kBackToFront>
+ChainResult run_chain(const Chain::Config& c) {
+  Chain chain(c);
+  std::vector<Word> out;
+  out.reserve(c.items);
+  chain.consumer.record = &out;
+  const uint64_t cycles = chain.run<kBackToFront>();
+  return {out, cycles};
+}
+
+// ---------------------------------------------------------------- Fifo
+
+TEST(Fifo, PushedEntryVisibleOnlyNextCycle) {
+  Clock clock;
+  Fifo<int> f(clock, "t.f", 4, 32);
+  EXPECT_FALSE(f.can_pop());
+  f.push(7);
+  EXPECT_FALSE(f.can_pop());  // cycle 0: pushed now, not visible
+  EXPECT_EQ(f.size(), 1u);
+  ++clock.now;
+  ASSERT_TRUE(f.can_pop());
+  EXPECT_EQ(f.front(), 7);
+  f.push(8);  // pushed in cycle 1: behind 7, visible in cycle 2
+  EXPECT_EQ(f.pop(), 7);
+  EXPECT_FALSE(f.can_pop());
+  ++clock.now;
+  EXPECT_EQ(f.pop(), 8);
+  EXPECT_TRUE(f.empty());
+}
+
+TEST(Fifo, PopFreesSpaceOnlyNextCycle) {
+  Clock clock;
+  Fifo<int> f(clock, "t.f", 2, 8);
+  f.push(1);
+  f.push(2);
+  EXPECT_FALSE(f.can_push());
+  EXPECT_EQ(f.space(), 0u);
+  ++clock.now;
+  EXPECT_EQ(f.pop(), 1);
+  EXPECT_FALSE(f.can_push());  // the popped slot is still in use this cycle
+  EXPECT_PRED2(contains, error_of([&] { f.push(3); }), "occupancy 1/2, 1 popped this cycle");
+  ++clock.now;
+  EXPECT_TRUE(f.can_push());
+  EXPECT_EQ(f.space(), 1u);
+}
+
+TEST(Fifo, SpaceDoesNotDependOnPushPopOrder) {
+  // Start of cycle 1: one entry held, capacity 2. Push then pop, or pop then push:
+  // the producer sees the same space either way, and the same final state.
+  for (bool pop_first : {false, true}) {
+    Clock clock;
+    Fifo<int> f(clock, "t.f", 2, 8);
+    f.push(1);
+    ++clock.now;
+    if (pop_first) {
+      EXPECT_EQ(f.pop(), 1);
+    }
+    EXPECT_EQ(f.space(), 1u);
+    f.push(2);
+    EXPECT_FALSE(f.can_push());
+    if (!pop_first) {
+      EXPECT_EQ(f.pop(), 1);
+    }
+    EXPECT_FALSE(f.can_push());
+    EXPECT_EQ(f.size(), 1u);
+    EXPECT_EQ(f.peak_occupancy(), 2u);
+  }
+}
+
+TEST(Fifo, PushIntoFullFailsNamingFifoCycleOccupancy) {
+  Clock clock;
+  clock.now = 41;
+  Fifo<int> f(clock, "pipe0.beam", 2, 8);
+  f.push(1);
+  f.push(2);
+  const std::string msg = error_of([&] { f.push(3); });
+  EXPECT_PRED2(contains, msg, "pipe0.beam");
+  EXPECT_PRED2(contains, msg, "cycle 41");
+  EXPECT_PRED2(contains, msg, "2/2");
+}
+
+TEST(Fifo, PopWithoutVisibleEntryFailsNamingFifo) {
+  Clock clock;
+  Fifo<int> f(clock, "pipe1.slice", 3, 8);
+  std::string msg = error_of([&] { f.pop(); });
+  EXPECT_PRED2(contains, msg, "pipe1.slice");
+  EXPECT_PRED2(contains, msg, "cycle 0");
+  EXPECT_PRED2(contains, msg, "0/3");
+  f.push(5);  // not visible until cycle 1
+  msg = error_of([&] { f.front(); });
+  EXPECT_PRED2(contains, msg, "pipe1.slice");
+  EXPECT_PRED2(contains, msg, "1/3");
+  EXPECT_NE(error_of([] {
+              Clock c;
+              Fifo<int> z(c, "zero", 0, 8);
+            }),
+            "");
+}
+
+TEST(Fifo, WrapsAroundAndCounts) {
+  Clock clock;
+  Fifo<int> f(clock, "t.f", 3, 10);
+  int next_in = 0, next_out = 0;
+  for (int cycle = 0; cycle < 100; ++cycle, ++clock.now) {
+    if (f.can_pop()) {
+      EXPECT_EQ(f.pop(), next_out++);
+    }
+    if (f.can_push()) f.push(next_in++);
+  }
+  EXPECT_EQ(f.pushes(), uint64_t(next_in));
+  EXPECT_EQ(f.pops(), uint64_t(next_out));
+  EXPECT_EQ(f.pushes() - f.pops(), f.size());
+  EXPECT_EQ(f.peak_occupancy(), 2u);  // one in, one out per cycle: two slots in use
+  EXPECT_EQ(f.storage_bits(), 30u);
+}
+
+// The rules written the slow, obvious way (occupancy at cycle start, pushes and pops
+// of this cycle, a commit at the end), against the Fifo with random bursts of up to
+// two pushes and two pops per cycle in random order.
+TEST(Fifo, MatchesTwoPhaseReferenceUnderRandomTraffic) {
+  for (size_t capacity : {1, 2, 3, 5, 8}) {
+    Clock clock;
+    Fifo<int> f(clock, "t.ref", capacity, 8);
+    StallInjector coin(capacity, 0.5);
+    std::vector<std::pair<int, uint64_t>> ref;  // value, cycle pushed
+    size_t start = 0, pushed_now = 0;
+    uint64_t peak = 0;
+    int next_in = 0, next_out = 0;
+    for (; clock.now < 3000; ++clock.now) {
+      start = ref.size();
+      pushed_now = 0;
+      int pushes = int(coin.stall()) + int(coin.stall()), pops = int(coin.stall()) + int(coin.stall());
+      while (pushes + pops > 0) {
+        const bool do_pop = pops > 0 && (pushes == 0 || coin.stall());
+        if (do_pop) {
+          --pops;
+          const bool can = !ref.empty() && ref.front().second < clock.now;
+          ASSERT_EQ(f.can_pop(), can) << "cycle " << clock.now;
+          if (can) {
+            EXPECT_EQ(f.pop(), next_out++);
+            ref.erase(ref.begin());
+          }
+        } else {
+          --pushes;
+          const size_t space = capacity - (start + pushed_now);
+          ASSERT_EQ(f.space(), space) << "cycle " << clock.now;
+          ASSERT_EQ(f.can_push(), space > 0) << "cycle " << clock.now;
+          if (space > 0) {
+            f.push(next_in);
+            ref.emplace_back(next_in++, clock.now);
+            ++pushed_now;
+            peak = std::max<uint64_t>(peak, start + pushed_now);
+          }
+        }
+      }
+      ASSERT_EQ(f.size(), ref.size());
+      ASSERT_EQ(f.peak_occupancy(), peak) << "cycle " << clock.now << " capacity " << capacity;
+    }
+    EXPECT_GT(f.pops(), 1000u);
+  }
+}
+
+// Cycles for one producer and one consumer, each able to move one value per cycle,
+// to pass n values through a single FIFO.
+uint64_t pair_cycles(size_t capacity, int n) {
+  Clock clock;
+  Fifo<int> f(clock, "t.pair", capacity, 8);
+  int sent = 0, received = 0;
+  while (received < n) {
+    if (f.can_pop()) {
+      EXPECT_EQ(f.pop(), received);
+      ++received;
+    }
+    if (sent < n && f.can_push()) f.push(sent++);
+    ++clock.now;
+  }
+  return clock.now;
+}
+
+TEST(Fifo, CapacityOneHalvesThroughputCapacityTwoIsFull) {
+  const int n = 1000;
+  EXPECT_EQ(pair_cycles(1, n), uint64_t(2 * n));  // push t, pop t+1, push t+2, ...
+  EXPECT_EQ(pair_cycles(2, n), uint64_t(n + 1));  // one value per cycle + one cycle latency
+  EXPECT_EQ(pair_cycles(8, n), uint64_t(n + 1));
+  // Same fact through the six-stage chain.
+  Chain::Config c;
+  c.items = 500;
+  c.fifo_depth = 1;
+  const uint64_t depth1 = run_chain<true>(c).cycles;
+  c.fifo_depth = 2;
+  const uint64_t depth2 = run_chain<true>(c).cycles;
+  EXPECT_EQ(depth2, uint64_t(c.items + 7));  // producer, six stages, consumer: 7 hops
+  EXPECT_GE(depth1, uint64_t(2 * c.items));
+}
+
+// ---------------------------------------------------------------- the example chain
+
+TEST(Chain, OutputAndCyclesIndependentOfEvaluationOrder) {
+  for (size_t depth : {1, 2, 3, 4}) {
+    for (double rate : {0.0, 0.3}) {
+      Chain::Config c;
+      c.items = 2000;
+      c.fifo_depth = depth;
+      c.stall_rate = rate;
+      c.seed = 7;
+      const ChainResult back = run_chain<true>(c);
+      const ChainResult front = run_chain<false>(c);
+      EXPECT_EQ(back.output, expected_output(c.items)) << "depth " << depth << " rate " << rate;
+      EXPECT_EQ(front.output, back.output) << "depth " << depth << " rate " << rate;
+      EXPECT_EQ(front.cycles, back.cycles) << "depth " << depth << " rate " << rate;
+    }
+  }
+}
+
+TEST(Chain, RandomStallsChangeTimingNotData) {
+  Chain::Config c;
+  c.items = 3000;
+  c.fifo_depth = 4;
+  const ChainResult clean = run_chain<true>(c);
+  EXPECT_EQ(clean.output, expected_output(c.items));
+  EXPECT_EQ(clean.cycles, uint64_t(c.items + 7));
+  std::vector<uint64_t> cycles;
+  for (uint64_t seed : {1, 2, 3}) {
+    c.seed = seed;
+    c.stall_rate = 0.2;
+    const ChainResult stalled = run_chain<true>(c);
+    EXPECT_EQ(stalled.output, clean.output) << "seed " << seed;
+    EXPECT_GT(stalled.cycles, clean.cycles) << "seed " << seed;
+    EXPECT_EQ(run_chain<true>(c).cycles, stalled.cycles) << "deterministic for a seed";
+    cycles.push_back(stalled.cycles);
+  }
+  EXPECT_TRUE(cycles[0] != cycles[1] || cycles[1] != cycles[2]) << "seeds should change the timing";
+}
+
+TEST(Chain, RegistersStatsOfFifosAndUnits) {
+  Chain::Config c;
+  c.items = 100;
+  Chain chain(c);
+  const uint64_t cycles = chain.run();
+  EXPECT_EQ(chain.stats.value("chain.cycles"), double(cycles));
+  EXPECT_EQ(chain.stats.value("chain.q3.pushes"), 100.0);
+  EXPECT_EQ(chain.stats.value("chain.q3.pops"), 100.0);
+  EXPECT_EQ(chain.stats.value("chain.q3.peak_occupancy"), 2.0);
+  EXPECT_EQ(chain.stats.value("chain.q3.capacity"), 4.0);
+  EXPECT_EQ(chain.stats.value("chain.q3.storage_bits"), 128.0);
+  EXPECT_EQ(chain.stats.value("chain.s5.busy"), 100.0);
+  EXPECT_EQ(chain.stats.value("chain.consumer.received"), 100.0);
+}
+
+// ---------------------------------------------------------------- watchdog
+
+TEST(Watchdog, FiresWithDumpNamingTheStuckFifo) {
+  Chain::Config c;
+  c.items = 100;
+  c.watchdog_limit = 50;
+  Chain chain(c);
+  StallInjector blocked(1, 1.0);  // the consumer never takes anything
+  chain.consumer.stall = &blocked;
+  const std::string msg = error_of([&] { chain.run(); });
+  EXPECT_PRED2(contains, msg, "no progress for 51 cycles at cycle 51");
+  EXPECT_PRED2(contains, msg, "chain.q6");
+  EXPECT_PRED2(contains, msg, "4/4 entries");
+  EXPECT_PRED2(contains, msg, "waiting for output space");
+  EXPECT_PRED2(contains, msg, "received 0/100");
+}
+
+TEST(Watchdog, ProgressResetsTheCount) {
+  Clock clock;
+  Watchdog w(clock, 10);
+  for (int i = 0; i < 100; ++i, ++clock.now) {
+    if (i % 10 == 0) w.progress();
+    w.check();
+  }
+  clock.now = w.last_progress() + 10;
+  EXPECT_NO_THROW(w.check());
+  ++clock.now;
+  EXPECT_PRED2(contains, error_of([&] { w.check(); }), "no progress for 11 cycles");
+}
+
+// ---------------------------------------------------------------- Sram
+
+TEST(Sram, ReadReturnsValueFromStartOfCycle) {
+  Clock clock;
+  Sram<int> s(clock, "pipe0.lut", 16, 12, 1, 1);
+  s.write(3, 10);
+  EXPECT_EQ(s.read(3), 0);  // same cycle: the write lands at the end of it
+  EXPECT_EQ(s.peek(3), 0);
+  ++clock.now;
+  EXPECT_EQ(s.peek(3), 10);
+  s.write(3, 20);
+  EXPECT_EQ(s.read(3), 10);  // read-before-write whatever the order of the calls
+  ++clock.now;
+  EXPECT_EQ(s.read(3), 20);
+  EXPECT_EQ(s.reads(), 3u);
+  EXPECT_EQ(s.writes(), 2u);
+  EXPECT_EQ(s.storage_bits(), 16u * 12u);
+  s.preload(5, 99);
+  EXPECT_EQ(s.peek(5), 99);
+  EXPECT_EQ(s.reads(), 3u);
+}
+
+TEST(Sram, WritesFromSeveralPortsLandTogether) {
+  Clock clock;
+  Sram<int> s(clock, "t.s", 8, 8, 2, 2);
+  s.write(0, 1);
+  s.write(1, 2);
+  clock.now += 5;  // landed lazily, however many cycles later the next access comes
+  EXPECT_EQ(s.read(0), 1);
+  EXPECT_EQ(s.read(1), 2);
+}
+
+TEST(Sram, PortAndAddressErrorsNameSramCycleAndNumbers) {
+  Clock clock;
+  clock.now = 9;
+  Sram<int> s(clock, "pipe2.slice", 8, 16, 1, 1);
+  s.read(0);
+  std::string msg = error_of([&] { s.read(1); });
+  EXPECT_PRED2(contains, msg, "pipe2.slice");
+  EXPECT_PRED2(contains, msg, "cycle 9");
+  EXPECT_PRED2(contains, msg, "exceeds its 1 read port");
+  s.write(0, 1);
+  msg = error_of([&] { s.write(1, 2); });
+  EXPECT_PRED2(contains, msg, "exceeds its 1 write port");
+  ++clock.now;
+  EXPECT_NO_THROW(s.read(1));  // ports are free again in the next cycle
+  msg = error_of([&] { s.write(8, 0); });
+  EXPECT_PRED2(contains, msg, "pipe2.slice");
+  EXPECT_PRED2(contains, msg, "address 8");
+  EXPECT_PRED2(contains, msg, "entries 8");
+  Sram<int> two(clock, "t.two", 8, 16, 2, 2);
+  two.write(4, 1);
+  EXPECT_PRED2(contains, error_of([&] { two.write(4, 2); }), "second write in one cycle to address 4");
+}
+
+// ---------------------------------------------------------------- Delay
+
+TEST(Delay, OutputExactlyLatencyCyclesLater) {
+  for (unsigned latency : {1u, 2u, 3u, 5u, 8u}) {
+    Clock clock;
+    Delay<int> d(clock, "t.d", latency);
+    std::vector<std::pair<uint64_t, int>> out;
+    for (; clock.now < 40; ++clock.now) {
+      if (d.has_output()) out.emplace_back(clock.now, d.output());  // before or after
+      if (clock.now % 3 != 1 && clock.now < 30) d.push(int(clock.now) * 10);
+    }
+    std::vector<std::pair<uint64_t, int>> want;
+    for (uint64_t t = 0; t < 30; ++t)
+      if (t % 3 != 1) want.emplace_back(t + latency, int(t) * 10);
+    EXPECT_EQ(out, want) << "latency " << latency;
+    EXPECT_EQ(d.in_flight(), 0u);
+  }
+}
+
+TEST(Delay, PushBeforeOutputInSameCycleDoesNotClobber) {
+  Clock clock;
+  Delay<int> d(clock, "t.d", 3);
+  d.push(1);
+  clock.now = 3;
+  d.push(2);  // pushed first this time
+  ASSERT_TRUE(d.has_output());
+  EXPECT_EQ(d.output(), 1);
+  EXPECT_EQ(d.in_flight(), 1u);
+}
+
+TEST(Delay, ErrorsNameTheDelay) {
+  Clock clock;
+  Delay<int> d(clock, "pipe0.interp", 2);
+  d.push(1);
+  EXPECT_PRED2(contains, error_of([&] { d.push(2); }), "pipe0.interp': second push at cycle 0");
+  EXPECT_PRED2(contains, error_of([&] { d.output(); }), "pipe0.interp");
+}
+
+// ---------------------------------------------------------------- StallInjector
+
+TEST(StallInjector, RateAndDeterminism) {
+  StallInjector never(1, 0.0), always(1, 1.0), some(42, 0.25), same(42, 0.25);
+  int n = 0;
+  for (int i = 0; i < 100000; ++i) {
+    EXPECT_FALSE(never.stall());
+    EXPECT_TRUE(always.stall());
+    const bool s = some.stall();
+    EXPECT_EQ(s, same.stall());
+    n += s;
+  }
+  EXPECT_NEAR(n / 100000.0, 0.25, 0.01);
+  EXPECT_EQ(some.stalls(), uint64_t(n));
+  EXPECT_PRED2(contains, error_of([] { StallInjector bad(1, 1.5); }), "1.5");
+}
+
+// ---------------------------------------------------------------- Stats, Registry
+
+TEST(Stats, SnapshotHoldsNamesUnitsDescriptionsValues) {
+  Stats stats;
+  uint64_t busy = 0;
+  stats.add_counter("pipe0.interp.busy", "cycles", "cycles with a sample in flight", &busy);
+  stats.add_value("pipe0.interp.utilisation", "fraction", "busy / cycles", [&] { return busy / 10.0; });
+  busy = 4;  // counters are read at snapshot time
+  const std::vector<Stats::Entry> snap = stats.snapshot();
+  ASSERT_EQ(snap.size(), 2u);
+  EXPECT_EQ(snap[0].name, "pipe0.interp.busy");
+  EXPECT_EQ(snap[0].unit, "cycles");
+  EXPECT_EQ(snap[0].description, "cycles with a sample in flight");
+  EXPECT_EQ(snap[0].value, 4.0);
+  EXPECT_EQ(snap[1].name, "pipe0.interp.utilisation");
+  EXPECT_EQ(snap[1].value, 0.4);
+  EXPECT_TRUE(stats.contains("pipe0.interp.busy"));
+  EXPECT_PRED2(contains, error_of([&] { stats.value("pipe0.nothing"); }), "pipe0.nothing");
+}
+
+TEST(Stats, DuplicateAndMalformedNamesAreErrors) {
+  Stats stats;
+  uint64_t c = 0;
+  stats.add_counter("a.b", "count", "", &c);
+  EXPECT_PRED2(contains, error_of([&] { stats.add_counter("a.b", "count", "", &c); }), "duplicate name 'a.b'");
+  EXPECT_PRED2(contains, error_of([&] { stats.add_value("a.b", "count", "", [] { return 1.0; }); }), "duplicate");
+  for (const char* bad : {"", ".a", "a.", "a..b", "a b", "a/b"})
+    EXPECT_PRED2(contains, error_of([&] { stats.add_counter(bad, "count", "", &c); }), "bad name") << bad;
+  EXPECT_PRED2(contains, error_of([&] { stats.add_counter("x", "", "", &c); }), "no unit");
+  EXPECT_PRED2(contains, error_of([&] { stats.add_counter("y", "count", "", nullptr); }), "no storage");
+  EXPECT_EQ(stats.size(), 1u);
+}
+
+TEST(Registry, AddsComponentCountersAndDumpsState) {
+  Clock clock;
+  Stats stats;
+  Registry reg(stats);
+  Fifo<int> f(clock, "pipe0.beam", 4, 12);
+  Sram<int> s(clock, "pipe0.slice", 64, 16, 1, 1);
+  Delay<int> d(clock, "pipe0.interp", 3);
+  reg.add(f);
+  reg.add(s);
+  reg.add(d);
+  reg.add_unit("pipe0.shade", [] { return "idle"; });
+  EXPECT_PRED2(contains, error_of([&] { reg.add(f); }), "duplicate component name 'pipe0.beam'");
+  f.push(1);
+  d.push(2);
+  s.write(0, 1);
+  EXPECT_EQ(stats.value("pipe0.beam.pushes"), 1.0);
+  EXPECT_EQ(stats.value("pipe0.beam.storage_bits"), 48.0);
+  EXPECT_EQ(stats.value("pipe0.slice.writes"), 1.0);
+  EXPECT_EQ(stats.value("pipe0.slice.storage_bits"), 1024.0);
+  EXPECT_EQ(stats.value("pipe0.interp.pushes"), 1.0);
+  const std::string dump = reg.dump();
+  EXPECT_PRED2(contains, dump, "fifo  pipe0.beam");
+  EXPECT_PRED2(contains, dump, "1/4 entries, front pushed this cycle");
+  EXPECT_PRED2(contains, dump, "64 x 16 bits");
+  EXPECT_PRED2(contains, dump, "1 in flight, latency 3");
+  EXPECT_PRED2(contains, dump, "pipe0.shade");
+}
+
+}  // namespace
+}  // namespace vpsim::sim
