@@ -14,6 +14,7 @@
 #include <optional>
 
 #include "errors.h"
+#include "sample_ops.h"
 
 namespace vpsim {
 namespace {
@@ -104,12 +105,8 @@ class PaddedVolume {
 class Sampler {
  public:
   Sampler(const FrameSetup& f, const Volume& v) : f_(f), vol_(f, v) {
-    if (f.order == ClassifyOrder::Pre) {
-      voxel_rgba_.resize(size_t(v.max_value()) + 1);
-      for (size_t x = 0; x < voxel_rgba_.size(); ++x)
-        voxel_rgba_[x] = arith::table_lookup(f.table.data(), int(f.table.size()), float(x), f.table_scale);
-    }
-    needs_gradient_ = f.shading || f.gm_mode != GmMode::Off;
+    if (f.order == ClassifyOrder::Pre) voxel_rgba_ = ops::voxel_colour_table(f, v.max_value());
+    needs_gradient_ = ops::needs_gradient(f);
   }
 
   const FrameSetup& frame() const { return f_; }
@@ -153,51 +150,17 @@ class Sampler {
     return arith::physical_gradient(gi, gj, gk, f_.inv_spacing);
   }
 
-  // Crop and clip: 0 drops the sample, otherwise the opacity weight.
-  float visibility(int64_t pi, int64_t pj, int64_t pk) const {
-    if (f_.crop) {
-      const int di = arith::crop_digit(pi, f_.crop_lo[0], f_.crop_hi[0]);
-      const int dj = arith::crop_digit(pj, f_.crop_lo[1], f_.crop_hi[1]);
-      const int dk = arith::crop_digit(pk, f_.crop_lo[2], f_.crop_hi[2]);
-      if (!arith::crop_keeps(f_.crop_mask, di, dj, dk)) return 0.0f;
-    }
-    float w = 1.0f;
-    for (const arith::ClipRegisters& c : f_.clips) {
-      const int64_t d = arith::clip_distance(c, pi, pj, pk);
-      w = w * arith::clip_weight(arith::clip_beyond(c, d), c.falloff);
-    }
-    return w;
-  }
-
   // Classified sample (associated colour).
   Rgba classify(const PlaneGeometry& g, int u, int v, float value, float previous) const {
     switch (f_.order) {
       case ClassifyOrder::Pre:
         return interpolate(g, u, v, [this](int i, int j, int t) { return voxel_rgba(i, j, t); });
       case ClassifyOrder::Preintegrated:
-        return arith::preintegrated_lookup(f_.preint_table.data(), f_.preint_size, previous, value, f_.preint_scale);
+        return ops::classify_preintegrated(f_, previous, value);
       case ClassifyOrder::Post:
         break;
     }
-    return arith::table_lookup(f_.table.data(), int(f_.table.size()), value, f_.table_scale);
-  }
-
-  // Gradient-magnitude modulation and Phong shading of a classified sample.
-  Rgba modulate_and_shade(Rgba c, const Vec3f& grad) const {
-    arith::GmFactors gm;
-    if (f_.gm_mode != GmMode::Off) {
-      const float mag = arith::gradient_magnitude(grad);
-      const float factor = f_.gm_mode == GmMode::Step
-                               ? (mag >= f_.gm_threshold ? 1.0f : 0.0f)
-                               : arith::table_lookup(f_.gm_table.data(), int(f_.gm_table.size()), mag, f_.gm_scale);
-      if (f_.gm_opacity) gm.opacity = factor;
-      if (f_.gm_diffuse) gm.diffuse = factor;
-      if (f_.gm_specular) gm.specular = factor;
-      if (f_.gm_opacity) c = arith::scale_rgba(c, gm.opacity);
-    }
-    if (f_.shading)
-      c = arith::shade_phong(c, grad, f_.lights.data(), int(f_.lights.size()), f_.material, f_.view_vector, gm);
-    return c;
+    return ops::classify_post(f_, value);
   }
 
  private:
@@ -207,58 +170,6 @@ class Sampler {
   bool needs_gradient_ = false;
 };
 
-// The state each ray carries from plane to plane (the compositing buffer).
-struct RayState {
-  Rgba acc;
-  float extreme = 0;   // MIP / MinIP, and LMIP's fallback maximum
-  float local = 0;     // LMIP: the running local maximum above the threshold
-  float previous = 0;  // preintegration: the previous sample's value
-  bool any = false, done = false, above = false, has_previous = false;
-};
-
-// One kept sample into the ray's state, by compositing mode.
-void accumulate_value(const FrameSetup& f, RayState& r, float s) {
-  switch (f.mode) {
-    case CompositeMode::Mip:
-      r.extreme = r.any ? std::max(r.extreme, s) : s;
-      break;
-    case CompositeMode::MinIp:
-      r.extreme = r.any ? std::min(r.extreme, s) : s;
-      break;
-    case CompositeMode::Lmip:
-      r.extreme = r.any ? std::max(r.extreme, s) : s;
-      if (!r.above) {
-        if (s >= f.lmip_threshold) {
-          r.above = true;
-          r.local = s;
-        }
-      } else if (s >= r.local) {
-        r.local = s;
-      } else {
-        r.done = true;  // first local maximum above the threshold found
-      }
-      break;
-    default:
-      break;
-  }
-  r.any = true;
-}
-
-Rgba finish_ray(const FrameSetup& f, const RayState& r) {
-  switch (f.mode) {
-    case CompositeMode::FrontToBack:
-    case CompositeMode::BackToFront:
-      return r.acc;
-    default: {
-      if (!r.any) return {};
-      const float m = (f.mode == CompositeMode::Lmip && r.above ? r.local : r.extreme) * f.value_to_unit;
-      return {m, m, m, 1.0f};
-    }
-  }
-}
-
-bool alpha_mode(CompositeMode m) { return m == CompositeMode::FrontToBack || m == CompositeMode::BackToFront; }
-
 // Renders base-plane rows [v0, v1) into `out`.
 struct BandStats {
   uint64_t samples = 0, composited = 0, rays = 0;
@@ -267,7 +178,7 @@ struct BandStats {
 BandStats render_band(const Sampler& s, int v0, int v1, Image& out) {
   const FrameSetup& f = s.frame();
   const int width = f.base_width;
-  std::vector<RayState> rays(size_t(v1 - v0) * size_t(width));
+  std::vector<ops::RayState> rays(size_t(v1 - v0) * size_t(width));
   std::vector<uint8_t> touched(rays.size(), 0);
   // Three rows of samples (v-1, v, v+1), each with one column of margin.
   std::vector<float> ring(size_t(3) * size_t(width + 2));
@@ -298,10 +209,10 @@ BandStats render_band(const Sampler& s, int v0, int v1, Image& out) {
       const float* below = ring_row(v - 1);
       const float* above = ring_row(v + 1);
       const int64_t pj = g.pos_j(v);
-      RayState* line = rays.data() + size_t(v - v0) * size_t(width);
+      ops::RayState* line = rays.data() + size_t(v - v0) * size_t(width);
       uint8_t* seen = touched.data() + size_t(v - v0) * size_t(width);
       for (int u = us; u <= ue; ++u) {
-        RayState& r = line[u];
+        ops::RayState& r = line[u];
         seen[u] = 1;
         ++st.samples;
         if (r.done) continue;
@@ -310,38 +221,29 @@ BandStats render_band(const Sampler& s, int v0, int v1, Image& out) {
         const bool had_previous = r.has_previous;
         r.previous = value;
         r.has_previous = true;
-        const float w = s.visibility(g.pos_i(u), pj, g.pos_k);
+        const float w = ops::visibility(f, g.pos_i(u), pj, g.pos_k);
         if (w == 0.0f) continue;
         ++st.composited;
-        if (!alpha_mode(f.mode)) {
-          accumulate_value(f, r, value);
+        if (!ops::alpha_mode(f.mode)) {
+          ops::accumulate_value(f, r, value);
           continue;
         }
         if (f.order == ClassifyOrder::Preintegrated && !had_previous) continue;  // no segment yet
-        Rgba c = s.classify(g, u, v, value, previous);
-        // A fully transparent black sample stays exactly zero through
-        // modulation, shading and compositing: skipping it changes no bit.
-        if (c.r == 0.0f && c.g == 0.0f && c.b == 0.0f && c.a == 0.0f) continue;
+        const Rgba c = s.classify(g, u, v, value, previous);
+        if (ops::transparent_black(c)) continue;
         Vec3f grad;
         if (gradient) {
           grad = ring_needed ? s.gradient(g, u, v, row[u - 1], row[u + 1], below[u], above[u])
                              : s.gradient(g, u, v, 0, 0, 0, 0);
         }
-        c = s.modulate_and_shade(c, grad);
-        if (w != 1.0f) c = arith::scale_rgba(c, w);
-        if (reverse) {
-          arith::composite_back_to_front(r.acc, c);
-        } else {
-          arith::composite_front_to_back(r.acc, c);
-          if (f.early_termination > 0.0f && r.acc.a >= f.early_termination) r.done = true;
-        }
+        ops::composite(f, r, ops::modulate_and_shade(f, c, grad), w);
       }
     }
   }
   for (int v = v0; v < v1; ++v)
     for (int u = 0; u < width; ++u) {
       const size_t k = size_t(v - v0) * size_t(width) + size_t(u);
-      out.at(u, v) = finish_ray(f, rays[k]);
+      out.at(u, v) = ops::finish_ray(f, rays[k]);
       st.rays += touched[k];
     }
   return st;

@@ -3,6 +3,7 @@
 // Run: build/tools/golden_bench --benchmark_counters_tabular=true
 #include <benchmark/benchmark.h>
 
+#include <map>
 #include <string>
 #include <thread>
 
@@ -15,10 +16,13 @@ namespace {
 
 using namespace vpsim;
 
+// Generated once per size and kept for every benchmark of that size.
 const Volume& phantom(int n) {
-  static Volume v128 = load_volume("builtin:shepp-logan?n=128&bits=12");
-  static Volume v256 = n == 256 ? load_volume("builtin:shepp-logan?n=256&bits=12") : Volume{};
-  return n == 128 ? v128 : v256;
+  static std::map<int, Volume> cache;
+  auto it = cache.find(n);
+  if (it == cache.end())
+    it = cache.emplace(n, load_volume("builtin:shepp-logan?n=" + std::to_string(n) + "&bits=12")).first;
+  return it->second;
 }
 
 void BM_Golden(benchmark::State& state) {
