@@ -1,0 +1,95 @@
+#include "hwmodel/voxel_memory/voxel_mapper.h"
+
+#include <string>
+
+#include "golden/errors.h"
+#include "hwmodel/config_error.h"
+
+namespace vpsim::hw {
+
+namespace {
+uint64_t ceil_div(uint64_t a, uint64_t b) { return (a + b - 1) / b; }
+}  // namespace
+
+VoxelMapper::VoxelMapper(const SdramConfig& c, std::array<int, 3> dims)
+    : layout_(c.layout), dims_(dims), banks_(c.banks), burst_length_(c.burst_length),
+      bursts_per_row_(c.bursts_per_row()) {
+  for (int d : dims) VPSIM_CHECK(d >= 1 && d <= (1 << 24));
+  shift_ = layout_ == VoxelLayout::Linear ? std::array<uint32_t, 3>{3, 0, 0} : std::array<uint32_t, 3>{1, 1, 1};
+  uint64_t total = 1;
+  for (int i = 0; i < 3; ++i) {
+    grid_[i] = uint32_t(ceil_div(uint64_t(dims[i]), uint64_t(1) << shift_[i]));
+    total *= grid_[i];
+  }
+  const std::string what = "a " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" +
+                           std::to_string(dims[2]) + " volume in the " + layout_name(layout_) + " layout";
+  if (total > UINT32_MAX) throw ConfigError("memory.layout", what + " has more than 2^32 bursts");
+  bursts_ = uint32_t(total);
+
+  // Bursts per bank (bank-local indices 0 .. bank_slots-1).
+  uint64_t bank_slots;
+  if (layout_ == VoxelLayout::Skewed) {
+    bank_stride_ = uint32_t(ceil_div(ceil_div(grid_[0], c.modules), c.banks));
+    bank_slots = uint64_t(bank_stride_) * grid_[1] * grid_[2];
+  } else {
+    bank_stride_ = 0;
+    bank_slots = ceil_div(ceil_div(total, c.modules), c.banks);
+  }
+  const uint64_t rows = ceil_div(bank_slots, bursts_per_row_);
+  if (rows > c.rows_per_bank() || rows * c.banks * bursts_per_row_ > UINT32_MAX)
+    throw ConfigError("memory.module_mbytes",
+                      what + " needs " + std::to_string(rows) + " rows of " + std::to_string(c.row_bytes) +
+                          " bytes per bank (" + std::to_string(ceil_div(rows * c.banks * c.row_bytes, 1 << 20)) +
+                          " MB per module); a " + std::to_string(c.module_mbytes) + " MB module has " +
+                          std::to_string(c.rows_per_bank()));
+  rows_used_ = uint32_t(rows);
+
+  modules_div_ = FastDiv(c.modules);
+  banks_div_ = FastDiv(c.banks);
+  row_div_ = FastDiv(bursts_per_row_);
+  gx_div_ = FastDiv(grid_[0]);
+  gy_div_ = FastDiv(grid_[1]);
+}
+
+BurstLocation VoxelMapper::location(uint32_t b) const {
+  uint32_t module, bank, n;  // n: index of the burst within its bank
+  if (layout_ == VoxelLayout::Skewed) {
+    const uint32_t yz = gx_div_.div(b), gx = b - yz * grid_[0];
+    const uint32_t gz = gy_div_.div(yz), gy = yz - gz * grid_[1];
+    // Module: the VP500 skew. Stepping one block along any axis moves to the next module.
+    module = modules_div_.mod(gx + gy + gz);
+    // Within module m, block (gx, gy, gz) is the qx-th of its x-row (one in M along x
+    // belongs to m). The same skew again over (qx, gy/M, gz/M) picks the bank, so the
+    // module's successive blocks along any axis land in successive banks.
+    const uint32_t qx = modules_div_.div(gx);
+    bank = banks_div_.mod(qx + modules_div_.div(gy) + modules_div_.div(gz));
+    n = banks_div_.div(qx) + bank_stride_ * (gy + grid_[1] * gz);
+  } else {
+    // Interleave bursts over modules, then banks, in id order: streaming along x spreads
+    // well; along y or z it may revisit one module (the problem the skew solves).
+    module = modules_div_.mod(b);
+    const uint32_t l = modules_div_.div(b);
+    bank = banks_div_.mod(l);
+    n = banks_div_.div(l);
+  }
+  const uint32_t row = row_div_.div(n);
+  return {module, bank, row, (n - row * bursts_per_row_) * burst_length_};
+}
+
+BurstVoxels VoxelMapper::voxels_of(uint32_t b) const {
+  const uint32_t yz = gx_div_.div(b), gx = b - yz * grid_[0];
+  const uint32_t gz = gy_div_.div(yz), gy = yz - gz * grid_[1];
+  BurstVoxels v{};
+  for (uint32_t w = 0; w < kBurstWords; ++w) {
+    VoxelCoord c;
+    if (layout_ == VoxelLayout::Linear)
+      c = {int(gx * kBurstWords + w), int(gy), int(gz)};
+    else
+      c = {int(2 * gx + (w & 1)), int(2 * gy + (w >> 1 & 1)), int(2 * gz + (w >> 2))};
+    v.at[w] = c;
+    if (c.x < dims_[0] && c.y < dims_[1] && c.z < dims_[2]) v.valid |= uint8_t(1u << w);
+  }
+  return v;
+}
+
+}  // namespace vpsim::hw

@@ -1,0 +1,339 @@
+#include "hwmodel/voxel_memory/voxel_memory.h"
+
+#include <algorithm>
+#include <cstring>
+
+#include "golden/errors.h"
+#include "hwmodel/config_error.h"
+#include "sim/error.h"
+
+namespace vpsim::hw {
+
+namespace {
+
+const SdramConfig& validated(const SdramConfig& c) {
+  c.validate();
+  return c;
+}
+
+// On-chip bits of one FIFO entry: a 32-bit burst address and a 16-bit tag (the model
+// carries 64 bits of tag for the consumer's convenience; hardware needs far fewer).
+constexpr unsigned kRequestBits = 32 + 16;
+
+}  // namespace
+
+VoxelMemory::VoxelMemory(const sim::Clock& clock, const SdramConfig& config, const Volume& volume,
+                         std::string name)
+    : clock_(&clock), config_(validated(config)), name_(std::move(name)), mapper_(config_, volume.dims),
+      response_(clock, name_ + ".responses", config_.response_fifo_depth,
+                kRequestBits + kBurstWords * config_.word_bits) {
+  if (volume.bits > int(config_.word_bits))
+    throw ConfigError("memory.word_bits", "a " + std::to_string(volume.bits) + "-bit volume does not fit " +
+                                              std::to_string(config_.word_bits) + "-bit voxel words");
+  VPSIM_CHECK_EQ(volume.voxels.size(), volume.voxel_count());
+  mem_ratio_ = config_.mem_ratio();
+  pipe_ratio_ = config_.pipe_ratio();
+  beats_ = config_.beat_cycles();
+  read_gap_ = std::max(config_.t_ccd, beats_);    // READ to READ: tCCD, and the data bus
+  read_to_done_ = config_.t_cl + beats_ - 1;      // READ to the cycle of the last beat
+
+  modules_.resize(config_.modules);
+  for (unsigned m = 0; m < config_.modules; ++m) {
+    Module& mod = modules_[m];
+    mod.requests = std::make_unique<sim::Fifo<BurstRequest>>(
+        clock, name_ + ".m" + std::to_string(m) + ".requests", config_.request_fifo_depth, kRequestBits);
+    mod.storage.assign(size_t(mapper_.slots_per_module()) * kBurstWords, 0);  // padding reads 0
+    mod.banks.resize(config_.banks);
+    mod.ret.resize(config_.return_depth);
+    if (config_.t_refi) mod.next_refresh = config_.t_refi;
+  }
+  // Load the volume the way the host would: every burst written to its place.
+  for (uint32_t b = 0; b < mapper_.bursts(); ++b) {
+    const BurstLocation l = mapper_.location(b);
+    const BurstVoxels v = mapper_.voxels_of(b);
+    uint16_t* words = &modules_[l.module].storage[size_t(mapper_.slot(l)) * kBurstWords];
+    for (unsigned w = 0; w < kBurstWords; ++w)
+      if (v.valid >> w & 1) words[w] = volume.at(v.at[w].x, v.at[w].y, v.at[w].z);
+  }
+}
+
+// ------------------------------------------------------------------ the cycle
+
+void VoxelMemory::tick() {
+  const bool stalled = stall_ && stall_->stall();
+  if (config_.ideal) return tick_ideal(stalled);
+
+  // The memory cycles that fall into this pipeline cycle.
+  acc_ += mem_ratio_;
+  uint64_t cycles = 0;
+  while (acc_ >= pipe_ratio_) acc_ -= pipe_ratio_, ++cycles;
+  // Per module: take at most one request into the queue, then run those cycles.
+  for (unsigned m = 0; m < modules_.size(); ++m) {
+    Module& mod = modules_[m];
+    if (mod.q_count < config_.queue_depth && mod.requests->can_pop()) accept(m);
+    for (uint64_t i = 0; i < cycles; ++i) module_cycle(mod, mem_now_ + i);
+  }
+  mem_now_ += cycles;
+
+  // Bursts whose last beat has arrived go to the response FIFO.
+  if (!stalled) deliver();
+  for (Module& mod : modules_) mod.n.busy += (mod.q_count | mod.r_count) != 0;
+}
+
+void VoxelMemory::accept(unsigned m) {
+  Module& mod = modules_[m];
+  const BurstRequest r = mod.requests->pop();
+  if (r.burst >= mapper_.bursts())
+    throw sim::SimError(name_ + ": burst " + std::to_string(r.burst) + " requested at cycle " +
+                        std::to_string(clock_->now) + " does not exist (" + std::to_string(mapper_.bursts()) +
+                        " bursts)");
+  const BurstLocation l = mapper_.location(r.burst);
+  if (l.module != m)
+    throw sim::SimError(name_ + ": burst " + std::to_string(r.burst) + " lives in module " +
+                        std::to_string(l.module) + " but was requested from module " + std::to_string(m) +
+                        " at cycle " + std::to_string(clock_->now));
+  mod.queue[(mod.q_head + mod.q_count++) % kQueueSlots] =
+      Pending{r.tag, clock_->now, r.burst, mapper_.slot(l), l.row, l.bank, false};
+  mod.wake = 0;
+}
+
+// One memory cycle of one module: at most one command. Priority: refresh when due;
+// else the oldest request's READ; else a PRECHARGE or ACTIVATE for the oldest request
+// of each bank, oldest first. Whatever cannot issue yet tells when it could, so the
+// module sleeps (one compare per cycle) until then or until a request or a free
+// return slot arrives.
+void VoxelMemory::module_cycle(Module& mod, uint64_t now) {
+  if (now < mod.wake) return;
+  while (now >= mod.next_refresh) {
+    ++mod.refresh_due;
+    mod.next_refresh += config_.t_refi;
+  }
+  if (mod.refresh_due) return refresh_step(mod, now);
+  if (mod.q_count == 0) {
+    mod.wake = mod.next_refresh;
+    return;
+  }
+  uint64_t wake = mod.next_refresh;
+
+  Pending& head = mod.queue[mod.q_head];
+  Bank& hb = mod.banks[head.bank];
+  if (hb.open_row == head.row && mod.r_count < config_.return_depth) {
+    const uint64_t t = std::max(hb.read_ok, mod.read_any_ok);
+    if (now >= t) {  // READ
+      mod.read_any_ok = now + read_gap_;
+      hb.pre_ok = std::max(hb.pre_ok, now + beats_);  // the burst leaves the row before it closes
+      ++(head.activated ? mod.n.row_misses : mod.n.row_hits);
+      unsigned r = mod.r_head + mod.r_count++;
+      if (r >= config_.return_depth) r -= config_.return_depth;
+      mod.ret[r] = InFlight{head.tag, head.accepted, now + read_to_done_, head.burst, head.slot};
+      // The data are wanted tCL + burst cycles from now: fetch the host's copy meanwhile.
+      __builtin_prefetch(&mod.storage[size_t(head.slot) * kBurstWords]);
+      mod.q_head = (mod.q_head + 1) % kQueueSlots;
+      --mod.q_count;
+      mod.wake = now + 1;
+      return;
+    }
+    wake = std::min(wake, t);
+  }  // with no return slot: wait for deliver() to free one (it resets wake)
+
+  uint32_t claimed = 0;  // banks that an older request already needs
+  for (unsigned i = 0; i < mod.q_count; ++i) {
+    Pending& p = mod.queue[(mod.q_head + i) % kQueueSlots];
+    const uint32_t bit = uint32_t(1) << p.bank;
+    if (claimed & bit) continue;
+    claimed |= bit;
+    Bank& b = mod.banks[p.bank];
+    if (b.open_row == p.row) continue;  // ready; waits for its turn to READ
+    if (b.open_row >= 0) {
+      if (now >= b.pre_ok) {  // PRECHARGE
+        b.open_row = -1;
+        b.act_ok = std::max(b.act_ok, now + config_.t_rp);
+        ++mod.n.precharges;
+        mod.wake = now + 1;
+        return;
+      }
+      wake = std::min(wake, b.pre_ok);
+    } else {
+      const uint64_t t = std::max(b.act_ok, mod.act_any_ok);
+      if (now >= t) {  // ACTIVATE
+        b.open_row = p.row;
+        b.read_ok = now + config_.t_rcd;
+        b.pre_ok = now + config_.t_ras;
+        b.act_ok = now + config_.t_rc;
+        mod.act_any_ok = now + config_.t_rrd;
+        p.activated = true;
+        ++mod.n.activates;
+        mod.wake = now + 1;
+        return;
+      }
+      wake = std::min(wake, t);
+    }
+  }
+  mod.wake = wake;
+}
+
+// Refresh: no new READ or ACTIVATE; close every open bank (one PRECHARGE per cycle,
+// each when tRAS and its last burst allow), then REFRESH once every bank could
+// activate (tRP, tRC met). Nothing may activate for tRFC after it.
+void VoxelMemory::refresh_step(Module& mod, uint64_t now) {
+  uint64_t wake = kNever, ready = 0;
+  bool open = false;
+  for (Bank& b : mod.banks) {
+    if (b.open_row >= 0) {
+      open = true;
+      if (now >= b.pre_ok) {
+        b.open_row = -1;
+        b.act_ok = std::max(b.act_ok, now + config_.t_rp);
+        ++mod.n.precharges;
+        mod.wake = now + 1;
+        return;
+      }
+      wake = std::min(wake, b.pre_ok);
+    }
+    ready = std::max(ready, b.act_ok);
+  }
+  if (open) {
+    mod.wake = wake;
+    return;
+  }
+  if (now < ready) {
+    mod.wake = ready;
+    return;
+  }
+  for (Bank& b : mod.banks) b.act_ok = now + config_.t_rfc;
+  --mod.refresh_due;
+  ++mod.n.refreshes;
+  mod.wake = now + 1;
+}
+
+void VoxelMemory::respond(Module& mod, uint64_t tag, uint32_t burst, uint32_t slot, uint64_t accepted) {
+  BurstResponse r;
+  r.tag = tag;
+  r.burst = burst;
+  std::memcpy(r.words.data(), &mod.storage[size_t(slot) * kBurstWords], sizeof r.words);
+  response_.push(r);
+  const uint64_t latency = clock_->now + 1 - accepted;  // visible to the consumer next cycle
+  latency_sum_ += latency;
+  latency_max_ = std::max(latency_max_, latency);
+  ++mod.n.bursts;
+}
+
+// Modules take turns being first, so a nearly full response FIFO starves none of them.
+void VoxelMemory::deliver() {
+  const unsigned count = unsigned(modules_.size());
+  unsigned m = rr_;
+  rr_ = rr_ + 1 == count ? 0 : rr_ + 1;
+  for (unsigned i = 0; i < count; ++i, m = m + 1 == count ? 0 : m + 1) {
+    Module& mod = modules_[m];
+    while (mod.r_count && mod.ret[mod.r_head].done < mem_now_ && response_.can_push()) {
+      const InFlight& f = mod.ret[mod.r_head];
+      respond(mod, f.tag, f.burst, f.slot, f.accepted);
+      if (++mod.r_head == config_.return_depth) mod.r_head = 0;
+      --mod.r_count;
+      mod.wake = 0;  // a return slot is free: a READ may issue
+    }
+  }
+}
+
+// Ideal memory: a request accepted in cycle t is answered in t (visible in t+1), one
+// per module per cycle, as long as the response FIFO has room.
+void VoxelMemory::tick_ideal(bool stalled) {
+  const unsigned count = unsigned(modules_.size());
+  unsigned m = rr_;
+  rr_ = rr_ + 1 == count ? 0 : rr_ + 1;
+  for (unsigned i = 0; i < count; ++i, m = m + 1 == count ? 0 : m + 1) {
+    Module& mod = modules_[m];
+    if (stalled || !mod.requests->can_pop() || !response_.can_push()) continue;
+    accept(m);
+    const Pending& p = mod.queue[mod.q_head];
+    mod.q_count = 0;
+    respond(mod, p.tag, p.burst, p.slot, p.accepted);
+    ++mod.n.busy;
+  }
+}
+
+// ------------------------------------------------------------------ reporting
+
+bool VoxelMemory::idle() const {
+  for (const Module& mod : modules_)
+    if (mod.q_count || mod.r_count || !mod.requests->empty()) return false;
+  return true;
+}
+
+VoxelMemory::Counters VoxelMemory::totals() const {
+  Counters t;
+  for (const Module& mod : modules_) {
+    t.bursts += mod.n.bursts;
+    t.row_hits += mod.n.row_hits;
+    t.row_misses += mod.n.row_misses;
+    t.activates += mod.n.activates;
+    t.precharges += mod.n.precharges;
+    t.refreshes += mod.n.refreshes;
+    t.busy += mod.n.busy;
+  }
+  return t;
+}
+
+double VoxelMemory::latency_avg() const {
+  const uint64_t n = totals().bursts;
+  return n ? double(latency_sum_) / double(n) : 0.0;
+}
+
+double VoxelMemory::bytes_per_cycle() const {
+  return clock_->now ? double(bytes_read()) / double(clock_->now) : 0.0;
+}
+
+double VoxelMemory::gbytes_per_s() const { return bytes_per_cycle() * config_.pipeline_clock_mhz * 1e-3; }
+
+std::string VoxelMemory::describe() const {
+  std::string s;
+  for (unsigned m = 0; m < modules_.size(); ++m) {
+    const Module& mod = modules_[m];
+    s.append("m").append(std::to_string(m)).append(": ").append(std::to_string(mod.q_count)).append(" queued, ");
+    s.append(std::to_string(mod.r_count)).append(" in flight").append(mod.refresh_due ? ", refresh due; " : "; ");
+  }
+  return s.append("memory cycle ").append(std::to_string(mem_now_));
+}
+
+void VoxelMemory::register_stats(sim::Registry& registry) {
+  for (const Module& mod : modules_) registry.add(*mod.requests);
+  registry.add(response_);
+  registry.add_unit(name_, [this] { return describe(); });
+  sim::Stats& st = registry.stats();
+  for (unsigned m = 0; m < modules_.size(); ++m) {
+    const std::string p = name_ + ".m" + std::to_string(m);
+    const Counters& n = modules_[m].n;
+    st.add_counter(p + ".bursts", "bursts", "bursts delivered", &n.bursts);
+    st.add_counter(p + ".row_hits", "bursts", "READs to an open row", &n.row_hits);
+    st.add_counter(p + ".row_misses", "bursts", "READs that needed an ACTIVATE", &n.row_misses);
+    st.add_counter(p + ".activates", "commands", "ACTIVATE commands", &n.activates);
+    st.add_counter(p + ".precharges", "commands", "PRECHARGE commands", &n.precharges);
+    st.add_counter(p + ".refreshes", "commands", "REFRESH commands", &n.refreshes);
+    st.add_counter(p + ".busy", "cycles", "pipeline cycles with a request queued or in flight", &n.busy);
+  }
+  auto total = [this](uint64_t Counters::*field) {
+    return [this, field] { return double(totals().*field); };
+  };
+  st.add_value(name_ + ".bursts", "bursts", "bursts delivered, all modules", total(&Counters::bursts));
+  st.add_value(name_ + ".bytes", "bytes", "bytes delivered (bursts x burst bytes)", [this] { return double(bytes_read()); });
+  st.add_value(name_ + ".row_hits", "bursts", "READs to an open row, all modules", total(&Counters::row_hits));
+  st.add_value(name_ + ".row_misses", "bursts", "READs that needed an ACTIVATE, all modules", total(&Counters::row_misses));
+  st.add_value(name_ + ".row_hit_rate", "fraction", "row hits / READs", [this] {
+    const Counters t = totals();
+    return t.row_hits + t.row_misses ? double(t.row_hits) / double(t.row_hits + t.row_misses) : 0.0;
+  });
+  st.add_value(name_ + ".activates", "commands", "ACTIVATE commands, all modules", total(&Counters::activates));
+  st.add_value(name_ + ".precharges", "commands", "PRECHARGE commands, all modules", total(&Counters::precharges));
+  st.add_value(name_ + ".refreshes", "commands", "REFRESH commands, all modules", total(&Counters::refreshes));
+  st.add_counter(name_ + ".mem_cycles", "mem_cycles", "memory-clock cycles simulated", &mem_now_);
+  st.add_value(name_ + ".bandwidth", "bytes/cycle", "bytes delivered per pipeline cycle", [this] { return bytes_per_cycle(); });
+  st.add_value(name_ + ".bandwidth_gbs", "GB/s", "bytes delivered per second at the pipeline clock (1 GB = 1e9 B)",
+               [this] { return gbytes_per_s(); });
+  st.add_value(name_ + ".peak_bandwidth", "bytes/cycle", "modules x bus width x memory clock, per pipeline cycle",
+               [this] { return config_.peak_bytes_per_pipeline_cycle(); });
+  st.add_value(name_ + ".latency_avg", "cycles", "mean pipeline cycles from accepting a request to its response being visible",
+               [this] { return latency_avg(); });
+  st.add_counter(name_ + ".latency_max", "cycles", "longest such latency", &latency_max_);
+}
+
+}  // namespace vpsim::hw
