@@ -103,6 +103,20 @@ struct FrameSetup {
   std::array<double, 3> object_position(int64_t pi, int64_t pj, int64_t pk) const;
 };
 
+// The ray template of one sample plane: shared by every ray of the plane.
+// Sample-grid column i = u + shift_i carries ray u.
+struct PlaneGeometry {
+  int plane = 0, t = 0;
+  int shift_i = 0, shift_j = 0;   // ray u samples voxel column u + shift_i
+  int64_t frac_i = 0, frac_j = 0;  // fixed-point fraction beyond that column
+  float wi = 0, wj = 0, wk = 0;
+  int u_lo = 0, u_hi = -1, v_lo = 0, v_hi = -1;  // rays with a sample inside (inclusive)
+  int64_t pos_k = 0;
+  int64_t pos_i(int u) const { return int64_t(u + shift_i) * arith::kOne + frac_i; }
+  int64_t pos_j(int v) const { return int64_t(v + shift_j) * arith::kOne + frac_j; }
+};
+PlaneGeometry plane_geometry(const FrameSetup& frame, int plane);
+
 // The driver: derives the frame set-up from a validated scene and a volume.
 // Throws InputError for combinations the renderer does not support.
 FrameSetup make_frame(const Scene& scene, const Volume& volume);

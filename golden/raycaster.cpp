@@ -22,51 +22,6 @@ namespace {
 using arith::Rgba;
 using arith::Vec3f;
 
-// The ray template at one sample plane: shared by every ray of the plane.
-struct PlaneGeometry {
-  int plane = 0, t = 0;
-  int shift_i = 0, shift_j = 0;   // ray u samples voxel column u + shift_i
-  int64_t frac_i = 0, frac_j = 0;  // fixed-point fraction beyond that column
-  float wi = 0, wj = 0, wk = 0;
-  int u_lo = 0, u_hi = -1, v_lo = 0, v_hi = -1;  // rays with a sample inside (inclusive)
-  int64_t pos_k = 0;
-  int64_t pos_i(int u) const { return int64_t(u + shift_i) * arith::kOne + frac_i; }
-  int64_t pos_j(int v) const { return int64_t(v + shift_j) * arith::kOne + frac_j; }
-};
-
-// Trilinear: floor of the position and its fraction as the weight; a sample
-// counts only inside [0, N-1]. Nearest: the 26-connected template voxel
-// (round half up) with zero weights, so bilinear() returns that voxel exactly.
-void axis_geometry(int64_t offset, int n, bool nearest, int& shift, int64_t& frac,
-                   float& w, int& lo, int& hi) {
-  if (nearest) {
-    shift = int((arith::kHalf - offset) >> arith::kFracBits);
-    frac = 0;
-    w = 0.0f;
-    lo = -shift;
-    hi = n - 1 - shift;
-    return;
-  }
-  const int64_t neg = -offset;
-  shift = int(neg >> arith::kFracBits);
-  frac = neg & (arith::kOne - 1);
-  w = arith::weight_of(frac);
-  lo = -shift;
-  hi = (frac == 0 ? n - 1 : n - 2) - shift;
-}
-
-PlaneGeometry plane_geometry(const FrameSetup& f, int p) {
-  PlaneGeometry g;
-  const bool nearest = f.interpolation == Interpolation::Nearest;
-  g.plane = p;
-  g.t = f.slice_of(p);
-  g.wk = arith::weight_of(f.frac_k(p));
-  g.pos_k = f.pos_k(p);
-  axis_geometry(f.offset(0, p), f.pdims[0], nearest, g.shift_i, g.frac_i, g.wi, g.u_lo, g.u_hi);
-  axis_geometry(f.offset(1, p), f.pdims[1], nearest, g.shift_j, g.frac_j, g.wj, g.v_lo, g.v_hi);
-  return g;
-}
-
 // The volume in permuted order (i fastest) with kMargin voxels of edge
 // replication on every face: reading it directly is the clamped addressing
 // of the contract, without a clamp per read. Every read of the renderer lies

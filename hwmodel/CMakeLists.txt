@@ -1,0 +1,12 @@
+# hwmodel/: the modelled hardware, one file or folder per unit (docs/architecture.md).
+add_library(vpsim_hwmodel STATIC
+  voxel_memory/sdram_config.cpp   # SdramConfig: parameters, defaults, validation, layout names
+  voxel_memory/voxel_mapper.cpp   # VoxelMapper: voxel <-> burst <-> (module, bank, row, column)
+  voxel_memory/voxel_memory.cpp   # VoxelMemory: SDRAM controllers, timing, back-pressure, stats
+  slice_memory.cpp                # slice memories and the loader (address generator, de-skew)
+  pipelines.cpp                   # interpolation, gradient and shading stages, P lanes each
+  compositor.cpp                  # compositing buffer and base-plane memory
+  chip.cpp                        # the chip: units, FIFOs, the clock loop, stats
+)
+target_include_directories(vpsim_hwmodel PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vpsim_hwmodel PUBLIC vpsim_sim vpsim_golden)

@@ -1,0 +1,171 @@
+#include "hwmodel/chip.h"
+
+#include <algorithm>
+#include <chrono>
+#include <numeric>
+
+#include "golden/errors.h"
+#include "hwmodel/compositor.h"
+#include "hwmodel/config_error.h"
+#include "hwmodel/pipelines.h"
+#include "hwmodel/slice_memory.h"
+#include "hwmodel/voxel_memory/voxel_memory.h"
+#include "sim/registry.h"
+#include "sim/watchdog.h"
+
+namespace vpsim::hw {
+
+void HwConfig::validate() const {
+  if (pipelines < 1 || pipelines > kMaxLanes || (pipelines & (pipelines - 1)) != 0)
+    throw ConfigError("pipelines", "must be 1, 2, 4, 8 or 16, got " + std::to_string(pipelines));
+  if (slice_slots != 0 && slice_slots < 4)
+    throw ConfigError("slice_slots", "a plane reads four slices (t-1 .. t+2): need >= 4, got " +
+                                         std::to_string(slice_slots));
+  if (link_fifo_depth < 2)
+    throw ConfigError("link_fifo_depth", "one group per cycle needs >= 2, got " + std::to_string(link_fifo_depth));
+  for (auto [key, v] : {std::pair{"interpolation_latency", interpolation_latency},
+                        std::pair{"gradient_latency", gradient_latency}, std::pair{"shading_latency", shading_latency},
+                        std::pair{"compositing_latency", compositing_latency}})
+    if (v < 1 || v > 64) throw ConfigError(key, "must be in 1..64 cycles, got " + std::to_string(v));
+  if (watchdog_cycles < 100) throw ConfigError("watchdog_cycles", "must be >= 100");
+  if (!(stall_rate >= 0 && stall_rate < 1)) throw ConfigError("stall_rate", "must be in [0, 1)");
+  memory.validate();
+}
+
+namespace {
+
+void check_supported(const FrameSetup& f) {
+  if (f.gradient == GradientEstimator::VoxelInterpolated)
+    fail_input("sampling.gradient = \"voxel-interpolated\" is not modelled in hardware yet (golden only)");
+  if (f.early_termination > 0.0f)
+    fail_input("compositing.early_termination is golden only: the hardware composites every sample");
+}
+
+// Voxel slices that one burst spans along the principal axis: a plane needs
+// four slices, and a burst's voxels of a slice without a slot are read again.
+int burst_extent_k(const SdramConfig& m, int principal) {
+  if (m.layout == VoxelLayout::Linear) return principal == 0 ? int(kBurstWords) : 1;
+  return 2;
+}
+
+}  // namespace
+
+ChipResult simulate(const HwConfig& config, const FrameSetup& frame, const Volume& volume) {
+  const auto start = std::chrono::steady_clock::now();
+  config.validate();
+  check_supported(frame);
+  const int P = config.pipelines;
+  const int nk = frame.pdims[2];
+  const int slots = std::min(nk, config.slice_slots ? config.slice_slots
+                                                    : 4 + burst_extent_k(config.memory, frame.perm[2]) - 1);
+
+  // Compositing order: planes (and the slices they need) front to back, or back to front.
+  const bool reverse = frame.mode == CompositeMode::BackToFront;
+  std::vector<int> planes(static_cast<size_t>(frame.planes));
+  std::vector<int> slices(static_cast<size_t>(nk)), seq(static_cast<size_t>(nk));
+  std::iota(planes.begin(), planes.end(), 0);
+  std::iota(slices.begin(), slices.end(), 0);
+  if (reverse) {
+    std::reverse(planes.begin(), planes.end());
+    std::reverse(slices.begin(), slices.end());
+  }
+  for (int n = 0; n < nk; ++n) seq[size_t(slices[size_t(n)])] = n;
+
+  sim::Clock clock;
+  sim::Stats stats;
+  sim::Registry registry(stats);
+  VoxelMemory memory(clock, config.memory, volume);
+  SliceMemory slice_memory(clock, frame, P, slots, volume.bits);
+  SliceLoader loader(clock, frame, memory, slice_memory, slices);
+  const int groups = slice_memory.groups_per_beam();
+  Sequencer sequencer(clock, frame, P, slice_memory, loader, planes, seq, config.interpolation_latency,
+                      volume.max_value());
+  InterpolateI interp_i(clock, frame, P, sequencer.quantities(), config.interpolation_latency);
+  InterpolateJK interp_jk(clock, frame, P, groups, sequencer.quantities(), config.interpolation_latency);
+  Gradient gradient(clock, frame, P, groups, config.gradient_latency);
+  Shader shader(clock, frame, P, config.shading_latency);
+  Compositor compositor(clock, frame, P, planes.back());
+
+  const size_t depth = size_t(config.link_fifo_depth);
+  const unsigned lane_bits = unsigned(32 * P);
+  sim::Fifo<ColumnGroup> columns(clock, "link.columns", depth, lane_bits * unsigned(sequencer.quantities()));
+  sim::Fifo<ColumnGroup> lerped(clock, "link.lerped_i", depth, lane_bits * unsigned(sequencer.quantities()));
+  sim::Fifo<SampleGroup> samples(clock, "link.samples", depth, lane_bits * 6);
+  sim::Fifo<GradientGroup> gradients(clock, "link.gradients", depth, lane_bits * 8);
+  sim::Fifo<ShadedGroup> shaded(clock, "link.shaded", depth, lane_bits * 9);
+
+  if (config.stall_rate > 0) {
+    uint64_t s = config.seed;
+    auto next_seed = [&s] { return s = s * 6364136223846793005ull + 1442695040888963407ull; };
+    sequencer.stalls.emplace(next_seed(), config.stall_rate);
+    interp_i.stalls.emplace(next_seed(), config.stall_rate);
+    interp_jk.stalls.emplace(next_seed(), config.stall_rate);
+    gradient.stalls.emplace(next_seed(), config.stall_rate);
+    shader.stalls.emplace(next_seed(), config.stall_rate);
+    compositor.stalls.emplace(next_seed(), config.stall_rate);
+    memory.inject_response_stalls(next_seed(), config.stall_rate);
+  }
+
+  memory.register_stats(registry);
+  slice_memory.register_stats(registry);
+  loader.register_stats(registry);
+  for (auto* f : {&columns, &lerped}) registry.add(*f);
+  registry.add(samples);
+  registry.add(gradients);
+  registry.add(shaded);
+  registry.add(interp_jk.beam_fifo());
+  registry.add(gradient.beam1());
+  registry.add(gradient.beam2());
+  registry.add(compositor.states());
+  sequencer.activity.register_stats(stats, "interp.sequencer");
+  interp_i.activity.register_stats(stats, "interp.lerp_i");
+  interp_jk.activity.register_stats(stats, "interp.lerp_jk");
+  gradient.activity.register_stats(stats, "gradient");
+  shader.activity.register_stats(stats, "shading");
+  compositor.activity.register_stats(stats, "compositing");
+  stats.add_counter("shading.lut_reads", "lookups", "classification table reads", &shader.lut_reads);
+  stats.add_counter("compositing.composites", "samples", "samples composited into ray states",
+                    &compositor.composites);
+  registry.add_unit("sequencer", [&] { return std::string(sequencer.done() ? "done" : "running"); });
+  registry.add_unit("loader", [&] { return std::string(loader.done() ? "done" : "loading"); });
+
+  sim::Watchdog watchdog(clock, config.watchdog_cycles, &registry);
+  auto work = [&] {
+    return sequencer.activity.busy + interp_i.activity.busy + interp_jk.activity.busy + gradient.activity.busy +
+           shader.activity.busy + compositor.activity.busy;
+  };
+  uint64_t last_work = 0;
+  while (!compositor.done()) {
+    // Consumers first; FIFO and SRAM rules make the order irrelevant to the result.
+    compositor.tick(shaded);
+    shader.tick(gradients, shaded);
+    gradient.tick(samples, gradients);
+    interp_jk.tick(lerped, samples);
+    interp_i.tick(columns, lerped);
+    sequencer.tick(columns);
+    loader.tick();
+    memory.tick();
+    const uint64_t w = work();
+    if (w != last_work || loader.made_progress()) {
+      last_work = w;
+      watchdog.progress();
+    }
+    watchdog.check();
+    ++clock.now;
+  }
+
+  ChipResult r;
+  r.base_plane = compositor.base_plane();
+  r.cycles = clock.now;
+  r.samples = compositor.samples;
+  r.sram_bits = slice_memory.storage_bits() + compositor.states().storage_bits();
+  for (auto* f : {&columns, &lerped}) r.sram_bits += f->storage_bits();
+  r.sram_bits += samples.storage_bits() + gradients.storage_bits() + shaded.storage_bits() +
+                 interp_jk.beam_fifo().storage_bits() + gradient.beam1().storage_bits() +
+                 gradient.beam2().storage_bits();
+  r.stats = stats.snapshot();
+  r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return r;
+}
+
+}  // namespace vpsim::hw

@@ -1,0 +1,34 @@
+// The chip: voxel memory, slice loader and slice memories, the four pipeline
+// modules and the compositing buffer, connected by FIFOs and clocked together
+// by one loop. Built from the driver's frame set-up (the host interface) and
+// the volume, which goes into the modelled voxel memory and nowhere else.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "golden/frame.h"
+#include "golden/image.h"
+#include "golden/volume.h"
+#include "hwmodel/hw_config.h"
+#include "sim/stats.h"
+
+namespace vpsim::hw {
+
+struct ChipResult {
+  Image base_plane;
+  uint64_t cycles = 0;
+  uint64_t samples = 0;        // samples inside the volume that reached the compositor
+  double wall_s = 0;           // host time of the simulation
+  std::vector<sim::Stats::Entry> stats;
+  uint64_t sram_bits = 0;      // on-chip storage modelled
+};
+
+// Throws ConfigError for a configuration the model cannot run (naming the key),
+// InputError for scene options the hardware does not support, and
+// sim::SimError for a broken invariant during the run (overflow, deadlock).
+ChipResult simulate(const HwConfig& config, const FrameSetup& frame, const Volume& volume);
+
+}  // namespace vpsim::hw

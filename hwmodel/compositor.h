@@ -1,0 +1,43 @@
+// Compositing: the ray states of the base plane in an SRAM (the compositing
+// buffer), read, updated with the sample by the golden's steps, and written
+// back; after the last plane, every ray is finished into the base-plane
+// memory, P pixels per cycle.
+//
+// v1 holds the state of every base-plane ray (Wu x Wv entries); the
+// slice-sized buffer addressed modulo the footprint, with rays flushed as the
+// footprint moves past them, is the next refinement.
+#pragma once
+
+#include <optional>
+
+#include "golden/image.h"
+#include "golden/sample_ops.h"
+#include "hwmodel/groups.h"
+#include "hwmodel/stage.h"
+#include "sim/sram.h"
+
+namespace vpsim::hw {
+
+class Compositor {
+ public:
+  Compositor(const sim::Clock& clock, const FrameSetup& frame, int pipelines, int last_plane);
+  void tick(sim::Fifo<ShadedGroup>& in);
+  bool done() const { return flushed_ == size_t(frame_.base_width) * size_t(frame_.base_height); }
+  const Image& base_plane() const { return base_; }
+  sim::Sram<ops::RayState>& states() { return states_; }
+  Activity activity;
+  uint64_t composites = 0, samples = 0;
+  std::optional<sim::StallInjector> stalls;
+
+ private:
+  void update(ops::RayState& r, const ShadedGroup& g, int q) const;
+  const sim::Clock& clock_;
+  const FrameSetup& frame_;
+  int P_, last_plane_;
+  sim::Sram<ops::RayState> states_;
+  Image base_;
+  bool flushing_ = false;
+  size_t flushed_ = 0;
+};
+
+}  // namespace vpsim::hw

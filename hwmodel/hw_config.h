@@ -1,0 +1,26 @@
+// HwConfig: the parameters of the modelled chip. Values not firmly sourced in
+// ../shared/reference/volumepro.md are parameters with documented defaults.
+#pragma once
+
+#include <cstdint>
+
+#include "hwmodel/voxel_memory/sdram_config.h"
+
+namespace vpsim::hw {
+
+struct HwConfig {
+  int pipelines = 4;             // [R] VP500: 4 pipelines x 1 sample per clock
+  SdramConfig memory;            // voxel memory; memory.pipeline_clock_mhz is the chip clock
+  int slice_slots = 0;           // voxel slices held on chip; 0 = the minimum the layout needs
+  int link_fifo_depth = 4;       // groups between consecutive stages
+  // Pipeline depth of each stage, cycles (what enters in cycle t leaves in t + latency) [?]
+  int interpolation_latency = 2, gradient_latency = 2, shading_latency = 4, compositing_latency = 2;
+  uint64_t watchdog_cycles = 200000;  // cycles without progress before the run stops
+  double stall_rate = 0;              // seeded random stalls at FIFOs and memory responses
+  uint64_t seed = 1;
+
+  double clock_mhz() const { return memory.pipeline_clock_mhz; }
+  void validate() const;  // ConfigError naming the key
+};
+
+}  // namespace vpsim::hw

@@ -1,0 +1,106 @@
+// The slice memories and the unit that fills them.
+//
+// SliceMemory: `slots` voxel slices on chip, one SRAM bank per pipeline. Slice
+// t lives in slot t mod slots; sample-grid column i (-1 .. G*P-2) of beam j
+// (-1 .. Nj) lives in bank (i+1) mod P, so every pipeline reads only its own
+// bank. The halo columns and beams hold copies of the edge voxels: the edge
+// extension of docs/numerics.md, done once when the slice is written.
+//
+// SliceLoader: the address generator and de-skew. It walks slices in the order
+// the planes will need them, requests every burst of a slice from the voxel
+// memory (skipping bursts already requested while that slice held a slot),
+// and writes each delivered voxel whose slice holds a slot. Voxels of slices
+// without a slot are dropped and read again later (counted: `reread_bursts`).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "golden/frame.h"
+#include "hwmodel/hw_config.h"
+#include "hwmodel/voxel_memory/voxel_memory.h"
+#include "sim/registry.h"
+#include "sim/sram.h"
+
+namespace vpsim::hw {
+
+class SliceMemory {
+ public:
+  SliceMemory(const sim::Clock& clock, const FrameSetup& frame, int pipelines, int slots, int voxel_bits);
+
+  int slots() const { return slots_; }
+  int pipelines() const { return pipelines_; }
+  int groups_per_beam() const { return groups_; }
+  uint64_t storage_bits() const;
+  // Voxel of column i, beam j of slice t, read by the pipeline that owns column i.
+  uint16_t read(int i, int j, int t) { return banks_[lane_of(i)]->read(address(i, j, t)); }
+  void write(int i, int j, int t, uint16_t v) { banks_[lane_of(i)]->write(address(i, j, t), v); }
+  int bank_of(int i) const { return lane_of(i); }
+  static constexpr unsigned kWritePorts = 2;  // per bank and cycle
+  void register_stats(sim::Registry& registry);
+
+ private:
+  int lane_of(int i) const { return (i + 1) % pipelines_; }
+  size_t address(int i, int j, int t) const {
+    return (size_t(t % slots_) * size_t(beams_) + size_t(j + 1)) * size_t(groups_) + size_t((i + 1) / pipelines_);
+  }
+  int pipelines_, slots_, groups_, beams_;
+  std::vector<std::unique_ptr<sim::Sram<uint16_t>>> banks_;
+};
+
+class SliceLoader {
+ public:
+  // `order`: slices in the order the planes need them.
+  SliceLoader(const sim::Clock& clock, const FrameSetup& frame, VoxelMemory& memory, SliceMemory& slices,
+              std::vector<int> order);
+
+  // The sequencer: slices before sequence index `n` are no longer needed.
+  void release_before(int n) { released_ = std::max(released_, n); }
+  bool complete(int t) const;  // every voxel of slice t is on chip (written before this cycle)
+  void tick();
+  bool done() const;
+  bool made_progress() { return std::exchange(progress_, false); }
+
+  uint64_t requested_bursts() const { return requested_; }
+  uint64_t reread_bursts() const { return reread_; }
+  uint64_t voxel_writes() const { return writes_; }
+  void register_stats(sim::Registry& registry);
+
+ private:
+  void allocate_next();
+  void issue();
+  void accept(const BurstResponse& r);
+  void store(int i, int j, int t, uint16_t v);
+  void write_back();
+
+  const sim::Clock& clock_;
+  const FrameSetup& frame_;
+  VoxelMemory& memory_;
+  SliceMemory& slices_;
+  std::vector<int> order_;             // slice t by sequence index
+  std::vector<int> seq_of_;            // sequence index by slice t
+  int allocated_ = 0;                  // slices order_[0 .. allocated_) hold (or held) a slot
+  int released_ = 0;
+  std::vector<std::vector<uint8_t>> written_;  // per slot: voxel (i, j) on chip
+  std::vector<int> remaining_;                 // per slice: voxel writes (edge copies included) still missing
+  std::vector<uint64_t> completed_at_;         // per slice: cycle of its last write
+  struct PendingWrite {
+    int i, j, t;
+    uint16_t v;
+  };
+  std::vector<PendingWrite> pending_;          // the de-skew write buffer, in arrival order
+  size_t pending_head_ = 0;
+  uint64_t peak_pending_ = 0;
+  std::vector<uint32_t> queue_;                // bursts to request, in order
+  size_t next_request_ = 0;
+  // Per burst: slices with sequence index below this get its voxels (it was
+  // requested, or is queued, while they held slots). -1: never requested.
+  std::vector<int> covers_until_;
+  std::vector<uint8_t> ever_issued_;
+  std::array<int, 3> obj_to_perm_{};           // object axis -> permuted axis
+  uint64_t requested_ = 0, reread_ = 0, writes_ = 0;
+  bool progress_ = false;
+};
+
+}  // namespace vpsim::hw

@@ -1,0 +1,185 @@
+// The hardware model's base plane equals the golden's in every bit.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <random>
+#include <sstream>
+
+#include "golden/builtin.h"
+#include "golden/frame.h"
+#include "golden/raycaster.h"
+#include "golden/scene.h"
+#include "hwmodel/chip.h"
+#include "hwmodel/config_error.h"
+
+namespace vpsim {
+namespace {
+
+// "bit-exact", or the first differing pixel with both values.
+std::string diff(const Image& a, const Image& b) {
+  if (a.width != b.width || a.height != b.height) return "sizes differ";
+  for (int y = 0; y < a.height; ++y)
+    for (int x = 0; x < a.width; ++x)
+      if (std::memcmp(&a.at(x, y), &b.at(x, y), sizeof(arith::Rgba)) != 0) {
+        std::ostringstream s;
+        const auto &p = a.at(x, y), &q = b.at(x, y);
+        s << "pixel (" << x << ", " << y << "): hw " << p.r << " " << p.g << " " << p.b << " " << p.a << " golden "
+          << q.r << " " << q.g << " " << q.b << " " << q.a;
+        return s.str();
+      }
+  return "bit-exact";
+}
+
+struct Case {
+  std::string volume;
+  std::vector<std::string> scene;
+  hw::HwConfig hw;
+};
+
+hw::ChipResult check(const Case& c) {
+  const Volume vol = load_volume(c.volume);
+  const Scene scene = default_scene(c.scene);
+  const FrameSetup frame = make_frame(scene, vol);
+  const GoldenResult golden = render_golden(frame, vol, 1);
+  hw::ChipResult r = hw::simulate(c.hw, frame, vol);
+  EXPECT_EQ(diff(r.base_plane, golden.base_plane), "bit-exact") << c.volume;
+  EXPECT_EQ(r.samples, golden.stats.samples);
+  return r;
+}
+
+hw::HwConfig ideal(int pipelines = 4) {
+  hw::HwConfig h;
+  h.pipelines = pipelines;
+  h.memory.ideal = true;
+  return h;
+}
+
+TEST(HwModel, AxisViewIdealMemory) {
+  check({"builtin:noise?dims=12x10x9&bits=12", {"view.direction=[0.0,0.0,-1.0]", "view.width=64", "view.height=64"},
+         ideal()});
+}
+
+TEST(HwModel, ObliqueViewsAllPipelineCounts) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> uni(-1, 1);
+  for (int P : {1, 2, 4, 8}) {
+    for (int n = 0; n < 4; ++n) {
+      std::ostringstream d;
+      d << "view.direction=[" << uni(rng) << "," << uni(rng) << "," << uni(rng) << "]";
+      check({"builtin:marschner-lobb?dims=17x13x11&bits=12", {d.str(), "view.width=48", "view.height=48"},
+             ideal(P)});
+    }
+  }
+}
+
+}  // namespace
+}  // namespace vpsim
+
+namespace vpsim {
+namespace {
+
+std::string random_direction(std::mt19937& rng) {
+  std::uniform_real_distribution<double> uni(-1, 1);
+  std::ostringstream d;
+  d << "view.direction=[" << uni(rng) << "," << uni(rng) << "," << uni(rng) << "]";
+  return d.str();
+}
+
+TEST(HwModel, SixPrincipalDirectionsWithSdram) {
+  for (int axis = 0; axis < 3; ++axis)
+    for (int sign : {1, -1}) {
+      std::array<double, 3> d{0.3, -0.2, 0.25};
+      d[size_t(axis)] = sign;
+      std::ostringstream s;
+      s << "view.direction=[" << d[0] << "," << d[1] << "," << d[2] << "]";
+      hw::HwConfig h;  // the default: 4 pipelines, skewed SDRAM
+      check({"builtin:marschner-lobb?dims=37x23x19&bits=12", {s.str(), "view.width=64", "view.height=64"}, h});
+    }
+}
+
+TEST(HwModel, ThirtyRandomViewsOddVolumes) {
+  std::mt19937 rng(5);
+  const char* volumes[] = {"builtin:marschner-lobb?dims=37x53x29&bits=12", "builtin:shepp-logan?dims=24x18x30&bits=12",
+                           "builtin:noise?dims=13x7x11&bits=8&spacing=1,1.5,0.75"};
+  for (int n = 0; n < 30; ++n) {
+    hw::HwConfig h;
+    h.pipelines = 1 << (n % 4);
+    h.memory.layout = n % 3 == 0 ? hw::VoxelLayout::Linear : (n % 3 == 1 ? hw::VoxelLayout::Blocked : hw::VoxelLayout::Skewed);
+    const std::string vol = volumes[n % 3];
+    check({vol, {random_direction(rng), "view.width=48", "view.height=48"}, h});
+  }
+}
+
+TEST(HwModel, SupersamplingModesAndClassification) {
+  std::mt19937 rng(9);
+  const std::vector<std::vector<std::string>> options = {
+      {"sampling.supersampling=2"},
+      {"sampling.supersampling=4", "classification.order=\"pre\""},
+      {"compositing.mode=\"back-to-front\""},
+      {"compositing.mode=\"mip\""},
+      {"compositing.mode=\"minip\""},
+      {"compositing.mode=\"lmip\"", "compositing.lmip_threshold=0.4"},
+      {"classification.order=\"preintegrated\""},
+      {"classification.order=\"pre\"", "sampling.supersampling=2"},
+      {"sampling.interpolation=\"nearest\""},
+      {"shading.enabled=false"},
+      {"classification.gradient_modulation.mode=\"step\"", "classification.gradient_modulation.threshold=0.3",
+       "classification.gradient_modulation.diffuse=true"},
+  };
+  for (const auto& o : options) {
+    std::vector<std::string> scene = o;
+    scene.push_back(random_direction(rng));
+    scene.push_back("view.width=48");
+    scene.push_back("view.height=48");
+    check({"builtin:marschner-lobb?dims=21x19x17&bits=12", scene, hw::HwConfig{}});
+  }
+}
+
+TEST(HwModel, CropPresetsAndCutPlanes) {
+  std::mt19937 rng(3);
+  for (const char* preset : {"subvolume", "cross", "inverted-cross", "fence", "inverted-fence"}) {
+    check({"builtin:shepp-logan?dims=25x21x23&bits=12",
+           {random_direction(rng), "view.width=48", "view.height=48", "crop.enabled=true",
+            std::string("crop.preset=\"") + preset + "\"", "crop.x=[5,18]", "crop.y=[4,15]", "crop.z=[6,16]"},
+           hw::HwConfig{}});
+  }
+  check({"builtin:shepp-logan?dims=25x21x23&bits=12",
+         {random_direction(rng), "view.width=48", "view.height=48",
+          "clip=[{normal=[1.0,0.5,0.2],distance=-2.0,thickness=6.0,falloff=2.0},"
+          "{normal=[0.0,0.0,1.0],distance=3.0,keep=\"outside\"}]"},
+         hw::HwConfig{}});
+}
+
+TEST(HwModel, TimingNeverChangesThePicture) {
+  std::mt19937 rng(21);
+  const std::string view = random_direction(rng);
+  hw::HwConfig base;
+  const hw::ChipResult r0 = check({"builtin:marschner-lobb?dims=19x17x15&bits=12", {view}, base});
+  hw::HwConfig stalls = base;
+  stalls.stall_rate = 0.2;
+  stalls.seed = 7;
+  const hw::ChipResult r1 = check({"builtin:marschner-lobb?dims=19x17x15&bits=12", {view}, stalls});
+  EXPECT_GT(r1.cycles, r0.cycles);
+  hw::HwConfig slow = base;
+  slow.memory.t_cl = 6;
+  slow.memory.t_rcd = 8;
+  slow.link_fifo_depth = 2;
+  const hw::ChipResult r2 = check({"builtin:marschner-lobb?dims=19x17x15&bits=12", {view}, slow});
+  EXPECT_GE(r2.cycles, r0.cycles);
+  // Same seed, same cycles: the run is deterministic.
+  EXPECT_EQ(check({"builtin:marschner-lobb?dims=19x17x15&bits=12", {view}, stalls}).cycles, r1.cycles);
+}
+
+TEST(HwModel, BadConfigurationsAreErrors) {
+  hw::HwConfig h;
+  h.pipelines = 3;
+  EXPECT_THROW(check({"builtin:sphere?n=8", {}, h}), hw::ConfigError);
+  h = hw::HwConfig{};
+  h.slice_slots = 3;
+  EXPECT_THROW(check({"builtin:sphere?n=8", {}, h}), hw::ConfigError);
+  EXPECT_THROW(check({"builtin:sphere?n=8", {"sampling.gradient=\"voxel-interpolated\""}, hw::HwConfig{}}),
+               InputError);
+}
+
+}  // namespace
+}  // namespace vpsim
