@@ -7,6 +7,8 @@ add_library(vpsim_hwmodel STATIC
   pipelines.cpp                   # interpolation, gradient and shading stages, P lanes each
   compositor.cpp                  # compositing buffer and base-plane memory
   chip.cpp                        # the chip: units, FIFOs, the clock loop, stats
+  hw_config.cpp                   # HwConfig from TOML presets and overrides, and back
 )
 target_include_directories(vpsim_hwmodel PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(vpsim_hwmodel PUBLIC vpsim_sim vpsim_golden)
+target_link_libraries(vpsim_hwmodel PUBLIC vpsim_sim vpsim_golden PRIVATE tomlplusplus::tomlplusplus)
+target_compile_definitions(vpsim_hwmodel PRIVATE VPSIM_PRESET_DIR="${CMAKE_CURRENT_SOURCE_DIR}/presets")

@@ -50,14 +50,18 @@ int burst_extent_k(const SdramConfig& m, int principal) {
 
 }  // namespace
 
-ChipResult simulate(const HwConfig& config, const FrameSetup& frame, const Volume& volume) {
+ChipResult simulate(const HwConfig& config, const FrameSetup& frame, const Volume& volume,
+                    const std::function<void(double)>& progress) {
   const auto start = std::chrono::steady_clock::now();
   config.validate();
   check_supported(frame);
   const int P = config.pipelines;
   const int nk = frame.pdims[2];
+  // Four slices for the plane, room for the slices that share bursts with
+  // the next ones (so no burst is read twice), and two slices of prefetch
+  // (without them the loader idles while a plane ends: docs/hwmodel.md).
   const int slots = std::min(nk, config.slice_slots ? config.slice_slots
-                                                    : 4 + burst_extent_k(config.memory, frame.perm[2]) - 1);
+                                                    : 4 + 2 * (burst_extent_k(config.memory, frame.perm[2]) - 1) + 2);
 
   // Compositing order: planes (and the slices they need) front to back, or back to front.
   const bool reverse = frame.mode == CompositeMode::BackToFront;
@@ -76,7 +80,7 @@ ChipResult simulate(const HwConfig& config, const FrameSetup& frame, const Volum
   sim::Registry registry(stats);
   VoxelMemory memory(clock, config.memory, volume);
   SliceMemory slice_memory(clock, frame, P, slots, volume.bits);
-  SliceLoader loader(clock, frame, memory, slice_memory, slices);
+  SliceLoader loader(clock, frame, memory, slice_memory, slices, burst_extent_k(config.memory, frame.perm[2]));
   const int groups = slice_memory.groups_per_beam();
   Sequencer sequencer(clock, frame, P, slice_memory, loader, planes, seq, config.interpolation_latency,
                       volume.max_value());
@@ -86,13 +90,17 @@ ChipResult simulate(const HwConfig& config, const FrameSetup& frame, const Volum
   Shader shader(clock, frame, P, config.shading_latency);
   Compositor compositor(clock, frame, P, planes.back());
 
-  const size_t depth = size_t(config.link_fifo_depth);
+  // Each link holds the producing stage's pipeline registers (its latency)
+  // plus link_fifo_depth groups of slack.
+  const auto depth = [&](int latency) { return size_t(config.link_fifo_depth + latency); };
   const unsigned lane_bits = unsigned(32 * P);
-  sim::Fifo<ColumnGroup> columns(clock, "link.columns", depth, lane_bits * unsigned(sequencer.quantities()));
-  sim::Fifo<ColumnGroup> lerped(clock, "link.lerped_i", depth, lane_bits * unsigned(sequencer.quantities()));
-  sim::Fifo<SampleGroup> samples(clock, "link.samples", depth, lane_bits * 6);
-  sim::Fifo<GradientGroup> gradients(clock, "link.gradients", depth, lane_bits * 8);
-  sim::Fifo<ShadedGroup> shaded(clock, "link.shaded", depth, lane_bits * 9);
+  sim::Fifo<ColumnGroup> columns(clock, "link.columns", depth(config.interpolation_latency),
+                                 lane_bits * unsigned(sequencer.quantities()));
+  sim::Fifo<ColumnGroup> lerped(clock, "link.lerped_i", depth(config.interpolation_latency),
+                                lane_bits * unsigned(sequencer.quantities()));
+  sim::Fifo<SampleGroup> samples(clock, "link.samples", depth(config.interpolation_latency), lane_bits * 6);
+  sim::Fifo<GradientGroup> gradients(clock, "link.gradients", depth(config.gradient_latency), lane_bits * 8);
+  sim::Fifo<ShadedGroup> shaded(clock, "link.shaded", depth(config.shading_latency), lane_bits * 9);
 
   if (config.stall_rate > 0) {
     uint64_t s = config.seed;
@@ -151,6 +159,8 @@ ChipResult simulate(const HwConfig& config, const FrameSetup& frame, const Volum
       watchdog.progress();
     }
     watchdog.check();
+    if (progress && clock.now > 0 && (clock.now & ((uint64_t(1) << 20) - 1)) == 0)
+      progress(double(sequencer.planes_read()) / double(frame.planes));
     ++clock.now;
   }
 

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -29,6 +30,9 @@ struct ChipResult {
 // Throws ConfigError for a configuration the model cannot run (naming the key),
 // InputError for scene options the hardware does not support, and
 // sim::SimError for a broken invariant during the run (overflow, deadlock).
-ChipResult simulate(const HwConfig& config, const FrameSetup& frame, const Volume& volume);
+// `progress`, if given, is called about every million cycles with the
+// fraction of sample planes read so far.
+ChipResult simulate(const HwConfig& config, const FrameSetup& frame, const Volume& volume,
+                    const std::function<void(double)>& progress = {});
 
 }  // namespace vpsim::hw

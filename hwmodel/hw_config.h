@@ -24,3 +24,19 @@ struct HwConfig {
 };
 
 }  // namespace vpsim::hw
+
+#include <string>
+#include <vector>
+
+namespace vpsim::hw {
+
+// A config from TOML text, then "key=value" overrides ("memory.t_cl=4");
+// unknown keys, wrong types and bad values are ConfigErrors naming the key.
+HwConfig parse_hw_config(const std::string& text, const std::string& origin,
+                         const std::vector<std::string>& overrides = {});
+// A preset name (hwmodel/presets/NAME.toml) or a TOML file path.
+HwConfig load_hw_config(const std::string& preset_or_file, const std::vector<std::string>& overrides = {});
+// Every key with its value; parse_hw_config of it gives the same config.
+std::string hw_config_to_toml(const HwConfig& config);
+
+}  // namespace vpsim::hw

@@ -27,6 +27,7 @@ class Sequencer {
             int latency, uint32_t voxel_max);
   void tick(sim::Fifo<ColumnGroup>& out);
   bool done() const { return plane_index_ == int(planes_.size()); }
+  int planes_read() const { return plane_index_; }
   int quantities() const { return nq_; }
   Activity activity;
   std::optional<sim::StallInjector> stalls;

@@ -36,11 +36,19 @@ void SliceMemory::register_stats(sim::Registry& registry) {
 }
 
 SliceLoader::SliceLoader(const sim::Clock& clock, const FrameSetup& frame, VoxelMemory& memory, SliceMemory& slices,
-                         std::vector<int> order)
+                         std::vector<int> order, int burst_depth)
     : clock_(clock), frame_(frame), memory_(memory), slices_(slices), order_(std::move(order)) {
   const int nk = frame.pdims[2];
   seq_of_.assign(size_t(nk), -1);
   for (size_t n = 0; n < order_.size(); ++n) seq_of_[size_t(order_[n])] = int(n);
+  // Bursts are aligned in object coordinates: object slice k shares bursts
+  // with the slices of k / burst_depth.
+  auto block_of = [&](int t) { return (frame.flip_k ? nk - 1 - t : t) / burst_depth; };
+  group_end_.assign(order_.size(), 0);
+  for (int n = int(order_.size()) - 1; n >= 0; --n) {
+    const bool same = n + 1 < int(order_.size()) && block_of(order_[size_t(n)]) == block_of(order_[size_t(n + 1)]);
+    group_end_[size_t(n)] = same ? group_end_[size_t(n + 1)] : n;
+  }
   for (int a = 0; a < 3; ++a) obj_to_perm_[frame.perm[a]] = a;
   written_.assign(size_t(slices.slots()), std::vector<uint8_t>(size_t(frame.pdims[0]) * size_t(frame.pdims[1])));
   // Writes per slice: every voxel once, plus the copies of the edge columns and beams.
@@ -62,7 +70,9 @@ bool SliceLoader::done() const {
 // already covers this slice is queued or was issued.
 void SliceLoader::allocate_next() {
   constexpr int kQueued = 1 << 30;
-  while (allocated_ < int(order_.size()) && allocated_ - slices_.slots() < released_) {
+  while (allocated_ < int(order_.size()) && allocated_ - slices_.slots() < released_ &&
+         (group_end_[size_t(allocated_)] - slices_.slots() < released_ ||
+          group_end_[size_t(allocated_)] - allocated_ >= slices_.slots())) {
     const int n = allocated_++;
     const int t = order_[size_t(n)];
     auto& seen = written_[size_t(t % slices_.slots())];

@@ -37,7 +37,7 @@ class SliceMemory {
   uint16_t read(int i, int j, int t) { return banks_[lane_of(i)]->read(address(i, j, t)); }
   void write(int i, int j, int t, uint16_t v) { banks_[lane_of(i)]->write(address(i, j, t), v); }
   int bank_of(int i) const { return lane_of(i); }
-  static constexpr unsigned kWritePorts = 2;  // per bank and cycle
+  static constexpr unsigned kWritePorts = 4;  // per bank and cycle: half a 2x2x2 block
   void register_stats(sim::Registry& registry);
 
  private:
@@ -52,8 +52,10 @@ class SliceMemory {
 class SliceLoader {
  public:
   // `order`: slices in the order the planes need them.
+  // `burst_depth`: slices (along k) that one burst spans; slices sharing
+  // bursts get their slots together, so each burst is read once.
   SliceLoader(const sim::Clock& clock, const FrameSetup& frame, VoxelMemory& memory, SliceMemory& slices,
-              std::vector<int> order);
+              std::vector<int> order, int burst_depth);
 
   // The sequencer: slices before sequence index `n` are no longer needed.
   void release_before(int n) { released_ = std::max(released_, n); }
@@ -80,6 +82,7 @@ class SliceLoader {
   SliceMemory& slices_;
   std::vector<int> order_;             // slice t by sequence index
   std::vector<int> seq_of_;            // sequence index by slice t
+  std::vector<int> group_end_;         // by sequence index: last index of the slices sharing its bursts
   int allocated_ = 0;                  // slices order_[0 .. allocated_) hold (or held) a slot
   int released_ = 0;
   std::vector<std::vector<uint8_t>> written_;  // per slot: voxel (i, j) on chip

@@ -1,6 +1,6 @@
 # tools/: the vpsim command and scripts.
 add_executable(vpsim vpsim.cpp)
-target_link_libraries(vpsim PRIVATE vpsim_golden vpsim_outputs CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(vpsim PRIVATE vpsim_golden vpsim_hwmodel vpsim_outputs CLI11::CLI11)
 
 add_executable(golden_bench bench/golden_bench.cpp)
 target_link_libraries(golden_bench PRIVATE vpsim_golden benchmark::benchmark)

@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <cstdint>
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
@@ -13,6 +14,8 @@
 #include <thread>
 #include <vector>
 
+#include <unistd.h>
+
 #include "golden/builtin.h"
 #include "golden/errors.h"
 #include "golden/frame.h"
@@ -20,8 +23,11 @@
 #include "golden/scene.h"
 #include "golden/volume.h"
 #include "golden/warp.h"
+#include "hwmodel/chip.h"
+#include "hwmodel/hw_config.h"
 #include "traces/atomic_file.h"
 #include "traces/image_io.h"
+#include "traces/run_summary.h"
 #include "traces/summary.h"
 
 namespace {
@@ -71,6 +77,10 @@ void print_error(const char* kind, const std::string& message) {
   std::cerr << "vpsim: " << kind << ": " << one_line(message) << std::endl;
 }
 
+std::string rgba_text(const arith::Rgba& p) {
+  return num(p.r, 9) + " " + num(p.g, 9) + " " + num(p.b, 9) + " " + num(p.a, 9);
+}
+
 // --- vpsim golden ---
 struct GoldenArgs {
   std::string scene_file, volume, out;
@@ -92,7 +102,9 @@ int run_golden(const GoldenArgs& args, const std::string& command) {
   options.bits = scene.volume.bits;
   options.window = scene.volume.window;
   options.spacing = scene.volume.spacing;
-  options.max_bytes = uint64_t(scene.volume.max_mib * double(1 << 20));
+  // Saturating: a max_mib beyond 2^44 MiB would overflow the conversion.
+  const double max_bytes = scene.volume.max_mib * double(1 << 20);
+  options.max_bytes = max_bytes < 0x1p64 ? uint64_t(max_bytes) : UINT64_MAX;
   const Volume volume = load_volume(scene.volume.source, options);
   const FrameSetup frame = make_frame(scene, volume);
   const GoldenResult result = render_golden(frame, volume, args.threads);
@@ -104,8 +116,8 @@ int run_golden(const GoldenArgs& args, const std::string& command) {
   FileSet files;
   const auto write = [&](const char* name, const auto& writer) {
     const std::string path = (fs::path(args.out) / name).string();
+    files.add(path);  // before the rename: a signal right after it must still remove the file
     writer(path);
-    files.add(path);
   };
   write("base_plane.exr", [&](const std::string& p) { write_exr(p, result.base_plane); });
   write("image.exr", [&](const std::string& p) { write_exr(p, image); });
@@ -136,6 +148,97 @@ int run_golden(const GoldenArgs& args, const std::string& command) {
   return 0;
 }
 
+// --- vpsim run ---
+struct RunArgs {
+  GoldenArgs scene;
+  std::string hw = "vp500";
+  std::vector<std::string> hw_params;
+  bool check = false;
+};
+
+Volume load_scene_volume(const Scene& scene) {
+  VolumeLoadOptions options;
+  options.bits = scene.volume.bits;
+  options.window = scene.volume.window;
+  options.spacing = scene.volume.spacing;
+  const double max_bytes = scene.volume.max_mib * double(1 << 20);
+  options.max_bytes = max_bytes < 0x1p64 ? uint64_t(max_bytes) : UINT64_MAX;
+  return load_volume(scene.volume.source, options);
+}
+
+int run_sim(const RunArgs& args, const std::string& command) {
+  const GoldenArgs& sa = args.scene;
+  std::error_code ec;
+  if (fs::exists(sa.out, ec) && !fs::is_directory(sa.out, ec))
+    fail_input("--out " + sa.out + " exists and is not a directory");
+  Scene scene = sa.scene_file.empty() ? default_scene(sa.params) : load_scene_file(sa.scene_file, sa.params);
+  if (!sa.volume.empty()) scene.volume.source = sa.volume;
+  const hw::HwConfig config = hw::load_hw_config(args.hw, args.hw_params);
+  const Volume volume = load_scene_volume(scene);
+  const FrameSetup frame = make_frame(scene, volume);
+
+  const bool tty = isatty(2);
+  const hw::ChipResult result = hw::simulate(config, frame, volume, [&](double f) {
+    std::cerr << (tty ? "\r" : "") << "run: " << int(f * 100) << " % of the planes" << (tty ? "" : "\n") << std::flush;
+  });
+  if (tty && result.cycles >= (uint64_t(1) << 20)) std::cerr << "\r" << std::string(30, ' ') << "\r";
+
+  std::string check = "not checked";
+  if (args.check) {
+    const GoldenResult golden = render_golden(frame, volume, sa.threads);
+    const ImageComparison c = compare_images(result.base_plane, golden.base_plane);
+    if (c.bit_exact) {
+      check = "bit-exact";
+    } else {
+      const int u = c.first_x, v = c.first_y;
+      check = "differs: first at base-plane (" + std::to_string(u) + ", " + std::to_string(v) + "): hw " +
+              rgba_text(c.first_a) + ", golden " + rgba_text(c.first_b) + "; " + std::to_string(c.differing_pixels) +
+              " pixels differ";
+    }
+  }
+  const Image image = warp_to_image(result.base_plane, frame);
+
+  fs::create_directories(sa.out, ec);
+  if (ec) fail_input("cannot create output directory " + sa.out + ": " + ec.message());
+  FileSet files;
+  const auto write = [&](const char* name, const auto& writer) {
+    const std::string path = (fs::path(sa.out) / name).string();
+    files.add(path);
+    writer(path);
+  };
+  write("base_plane.exr", [&](const std::string& p) { write_exr(p, result.base_plane); });
+  write("image.exr", [&](const std::string& p) { write_exr(p, image); });
+  write("image.png", [&](const std::string& p) { write_png(p, image); });
+  write("scene.toml", [&](const std::string& p) {
+    write_text_atomic(p, "# Resolved scene of:\n#   " + one_line(command) + "\n\n" + scene_to_toml(scene));
+  });
+  write("hw.toml", [&](const std::string& p) {
+    write_text_atomic(p, "# Resolved hardware of:\n#   " + one_line(command) + "\n" + hw::hw_config_to_toml(config));
+  });
+  SimRun run;
+  run.command = command;
+  run.scene_source = sa.scene_file.empty() ? "<default>" : sa.scene_file;
+  run.hw_source = args.hw;
+  run.volume = &volume;
+  run.frame = &frame;
+  run.config = &config;
+  run.result = &result;
+  run.check = check;
+  for (const std::string& p : files.paths()) run.outputs.push_back(fs::path(p).filename().string());
+  run.outputs.push_back("stats.json");
+  write("stats.json", [&](const std::string& p) { write_text_atomic(p, sim_stats_json(run)); });
+  files.commit();
+
+  const double frame_s = double(result.cycles) / (config.clock_mhz() * 1e6);
+  std::cout << "run: " << result.cycles << " cycles, " << num(frame_s * 1e3, 4) << " ms/frame, "
+            << num(1.0 / frame_s, 4) << " fps at " << num(config.clock_mhz(), 4) << " MHz, "
+            << num(double(result.samples) / frame_s / 1e6, 4) << " M samples/s; simulated in "
+            << num(result.wall_s, 3) << " s (" << num(double(result.samples) / result.wall_s / 1e6, 3)
+            << " M samples/s on the host); check: " << check << " -> " << sa.out << "\n";
+  for (const std::string& p : files.paths()) std::cout << "  " << p << "\n";
+  return args.check && check != "bit-exact" ? kExitDiffer : 0;
+}
+
 // --- vpsim info ---
 int run_info(const std::string& spec) {
   const Volume v = load_volume(spec);
@@ -159,9 +262,6 @@ int run_info(const std::string& spec) {
 }
 
 // --- vpsim compare ---
-std::string rgba_text(const arith::Rgba& p) {
-  return num(p.r, 9) + " " + num(p.g, 9) + " " + num(p.b, 9) + " " + num(p.a, 9);
-}
 
 int run_compare(const std::string& path_a, const std::string& path_b) {
   const Image a = read_image(path_a), b = read_image(path_b);
@@ -215,6 +315,27 @@ int run(int argc, char** argv) {
       ->required();
   golden_cmd->footer("On any error nothing is written.");
 
+  RunArgs runargs;
+  CLI::App* run_cmd = app.add_subcommand("run", "Simulate the hardware rendering a scene, cycle by cycle");
+  run_cmd->add_option("--scene", runargs.scene.scene_file, "Scene file (TOML); default: the built-in default scene")
+      ->type_name("FILE");
+  run_cmd->add_option("--volume", runargs.scene.volume, "Volume file or spec; replaces volume.source")->type_name("SPEC");
+  run_cmd->add_option("-p,--param", runargs.scene.params, "Override a scene key (repeatable)")
+      ->type_name("KEY=VALUE")
+      ->allow_extra_args(false);
+  run_cmd->add_option("--hw", runargs.hw, "Hardware preset (hwmodel/presets/NAME.toml) or TOML file")
+      ->type_name("PRESET|FILE");
+  run_cmd->add_option("-H,--hw-param", runargs.hw_params, "Override a hardware key, e.g. -H pipelines=8 (repeatable)")
+      ->type_name("KEY=VALUE")
+      ->allow_extra_args(false);
+  run_cmd->add_flag("--check", runargs.check, "Render with the golden too and compare the base planes bit for bit");
+  run_cmd->add_option("--threads", runargs.scene.threads, "Host threads of the golden check")->check(CLI::Range(0, 4096));
+  run_cmd->add_option("--out", runargs.scene.out,
+                      "Output directory: base_plane.exr, image.exr, image.png, scene.toml, hw.toml, stats.json")
+      ->type_name("DIR")
+      ->required();
+  run_cmd->footer("Exit 3 if --check finds a difference. On any error nothing is written.");
+
   std::string info_volume;
   CLI::App* info_cmd = app.add_subcommand("info", "Describe a volume: dims, type, spacing, bits, window, ranges");
   info_cmd->add_option("VOLUME", info_volume, "Volume file or spec (builtin:NAME?key=value...)")->type_name("SPEC")->required();
@@ -236,6 +357,7 @@ int run(int argc, char** argv) {
   }
 
   if (*golden_cmd) return run_golden(golden, command_line(argc, argv));
+  if (*run_cmd) return run_sim(runargs, command_line(argc, argv));
   if (*info_cmd) return run_info(info_volume);
   if (*compare_cmd) return run_compare(compare_a, compare_b);
   throw InternalError("no command ran");

@@ -3,7 +3,8 @@ add_library(vpsim_outputs STATIC
   atomic_file.cpp    # write to a temporary name, rename into place
   image_io.cpp       # the one file that includes OpenImageIO
   summary.cpp        # JSON summaries
+  run_summary.cpp    # stats.json of a hardware simulation
 )
 target_include_directories(vpsim_outputs PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(vpsim_outputs PRIVATE VPSIM_VERSION="${PROJECT_VERSION}")
-target_link_libraries(vpsim_outputs PUBLIC vpsim_golden PRIVATE OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json)
+target_link_libraries(vpsim_outputs PUBLIC vpsim_golden vpsim_hwmodel PRIVATE OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json)
