@@ -21,6 +21,14 @@ if(VPSIM_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# libFuzzer harnesses (tests/fuzz, clang only): every library gets coverage
+# instrumentation; the harnesses themselves link with -fsanitize=fuzzer.
+option(VPSIM_FUZZ "Build the libFuzzer harnesses in tests/fuzz (clang; use with VPSIM_SANITIZE)" OFF)
+if(VPSIM_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link)
+  add_link_options(-fsanitize=fuzzer-no-link)
+endif()
+
 include(cmake/Dependencies.cmake)
 
 enable_testing()
@@ -30,3 +38,6 @@ add_subdirectory(hwmodel)
 add_subdirectory(traces)
 add_subdirectory(tools)
 add_subdirectory(tests)
+if(VPSIM_FUZZ)
+  add_subdirectory(tests/fuzz)
+endif()

@@ -13,6 +13,8 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -194,6 +196,7 @@ std::string closest_key(const std::string& unknown, const std::vector<std::strin
 // ------------------------------------------------------------ reading
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kMaxShadingCoefficient = 1000;
 
 // An allowed interval of numbers.
 struct Bound {
@@ -443,7 +446,13 @@ Table Context::open(const toml::table* t, std::string path) {
 
 bool is_zero(const Vec3d& v) { return v[0] == 0 && v[1] == 0 && v[2] == 0; }
 double length(const Vec3d& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
-bool parallel(const Vec3d& a, const Vec3d& b) {
+// v / max|v_i| (for non-zero v): its squares neither underflow nor overflow.
+Vec3d rescaled(const Vec3d& v) {
+  const double m = std::max({std::abs(v[0]), std::abs(v[1]), std::abs(v[2])});
+  return {v[0] / m, v[1] / m, v[2] / m};
+}
+bool parallel(const Vec3d& a0, const Vec3d& b0) {  // for non-zero a0, b0 of any magnitude
+  const Vec3d a = rescaled(a0), b = rescaled(b0);
   Vec3d c{a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
   return length(c) <= 1e-9 * length(a) * length(b);
 }
@@ -542,6 +551,11 @@ void read_shading(Table t, Scene::ShadingSection& s) {
   s.ambient = t.number("ambient", s.ambient, at_least(0));
   s.diffuse = t.number("diffuse", s.diffuse, at_least(0));
   s.specular = t.number("specular", s.specular, at_least(0));
+  // Bounded so that a shaded sample, at most ambient + 8 diffuse + 8 specular
+  // (8 lights of colour <= 1), stays finite in float through compositing.
+  for (auto [key, value] : {std::pair{"ambient", s.ambient}, {"diffuse", s.diffuse}, {"specular", s.specular}})
+    if (value > kMaxShadingCoefficient)
+      t.error(key, "must be <= " + number_text(kMaxShadingCoefficient) + ", got " + number_text(value));
   s.exponent = t.number("exponent", s.exponent, in(1, 128));
   auto lights = t.tables("lights");
   if (!lights) {
@@ -596,6 +610,10 @@ void read_clip(Table t, ClipPlane& p) {
   p.normal = t.numbers<3>("normal", p.normal);
   t.require(!is_zero(p.normal), "normal", "non-zero", list_text(p.normal));
   double len = length(p.normal);
+  if (!is_zero(p.normal) && !(len >= 1e-150 && len <= 1e150)) {  // tiny or huge: sqrt(n·n) under/overflows
+    p.normal = rescaled(p.normal);
+    len = length(p.normal);
+  }
   if (len > 0 && std::abs(len - 1) > 1e-12)  // keeps a re-read of a unit normal exact
     for (double& x : p.normal) x /= len;
   p.distance = t.number("distance", p.distance);
@@ -623,6 +641,149 @@ Scene read_scene(Context& cx, const toml::table& root) {
     cx.error("classification.order", std::string("\"preintegrated\" requires compositing.mode = ") +
                                          "\"front-to-back\", got \"" + to_string(s.compositing.mode) + "\"");
   return s;
+}
+
+// ------------------------------------------------------------ text toml++ may see
+
+// toml++ 3.3.0 (Debian 12's) decides whether a non-ASCII code point is
+// whitespace through a lookup that reaches TOML_UNREACHABLE
+// (__builtin_unreachable) for most code points below U+0500 and some
+// others: undefined behaviour (upstream marzer/tomlplusplus#190 and #295).
+// Found by fuzzing (docs/reliability.md "Fuzzing"). It asks only outside
+// strings and comments, after a backslash in a multi-line basic string, and
+// for the first characters after a line-ending backslash there. So before
+// toml++ sees a text: a non-ASCII character outside strings and comments
+// (never valid TOML) and a backslash before one in a """ string (an invalid
+// escape) are syntax errors reported here, and a non-ASCII character that
+// ends the whitespace after a line-ending backslash (valid TOML) is passed on
+// as its \uXXXX escape, which denotes the same string.
+struct TomlTextError {
+  size_t line = 0, column = 0;
+  std::string what;
+};
+
+// The length of the UTF-8 sequence at s[i] and its code point; 0 if it is
+// not valid (strictly: no overlong form, no surrogate, at most U+10FFFF).
+size_t utf8_at(std::string_view s, size_t i, uint32_t& cp) {
+  const unsigned char b = static_cast<unsigned char>(s[i]);
+  const size_t n = b < 0x80 ? 1 : b >= 0xC2 && b <= 0xDF ? 2 : b >= 0xE0 && b <= 0xEF ? 3 : b >= 0xF0 && b <= 0xF4 ? 4 : 0;
+  if (n == 0 || i + n > s.size()) return 0;
+  cp = n == 1 ? b : n == 2 ? b & 0x1Fu : n == 3 ? b & 0x0Fu : b & 0x07u;
+  for (size_t k = 1; k < n; ++k) {
+    const unsigned char t = static_cast<unsigned char>(s[i + k]);
+    if ((t & 0xC0) != 0x80) return 0;
+    cp = cp << 6 | (t & 0x3Fu);
+  }
+  static constexpr uint32_t kMin[] = {0, 0, 0x80, 0x800, 0x10000};
+  if (cp < kMin[n] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return 0;
+  return n;
+}
+
+bool valid_utf8(std::string_view s) {
+  uint32_t cp = 0;
+  for (size_t i = 0, n = 0; i < s.size(); i += n)
+    if ((n = utf8_at(s, i, cp)) == 0) return false;
+  return true;
+}
+
+std::string toml_safe_text(std::string_view s) {
+  enum class In { Normal, Comment, Basic, Literal, MlBasic, MlLiteral } in = In::Normal;
+  std::string out;
+  out.reserve(s.size());
+  size_t i = 0, line = 1, line_start = 0;
+  bool trimming = false;  // in the whitespace after a line-ending backslash
+  auto fail = [&](size_t at, const std::string& what) {
+    size_t column = 1;
+    for (size_t k = line_start; k < at; ++k) column += (static_cast<unsigned char>(s[k]) & 0xC0) != 0x80;
+    throw TomlTextError{line, column, what};
+  };
+  auto run = [&](char q) {  // quotes in a row from i
+    size_t k = i;
+    while (k < s.size() && s[k] == q) ++k;
+    return k - i;
+  };
+  auto copy = [&](size_t n) {
+    out.append(s.substr(i, n));
+    i += n;
+  };
+  if (s.substr(0, 3) == "\xEF\xBB\xBF") copy(3);  // a byte-order mark, which toml++ skips
+  while (i < s.size()) {
+    const char c = s[i];
+    const bool ascii = static_cast<unsigned char>(c) < 0x80;
+    if (c == '\n') {
+      copy(1);
+      ++line;
+      line_start = i;
+      if (in == In::Comment || in == In::Basic || in == In::Literal) in = In::Normal;
+      continue;
+    }
+    switch (in) {
+      case In::Normal:
+        if (!ascii) fail(i, "non-ASCII character outside a string or comment");
+        if (c == '#') {
+          in = In::Comment;
+        } else if (c == '"' || c == '\'') {
+          const bool ml = run(c) >= 3;
+          in = c == '"' ? (ml ? In::MlBasic : In::Basic) : (ml ? In::MlLiteral : In::Literal);
+          copy(ml ? 3 : 1);
+          continue;
+        }
+        break;
+      case In::Comment:
+        break;
+      case In::Basic:
+        if (c == '\\' && i + 1 < s.size() && s[i + 1] != '\n') {
+          copy(2);
+          continue;
+        }
+        if (c == '"') in = In::Normal;
+        break;
+      case In::Literal:
+        if (c == '\'') in = In::Normal;
+        break;
+      case In::MlLiteral:
+        if (c == '\'' && run(c) >= 3) {
+          copy(run(c));
+          in = In::Normal;
+          continue;
+        }
+        break;
+      case In::MlBasic:
+        if (trimming && (c == ' ' || c == '\t' || c == '\r')) break;
+        if (trimming && !ascii) {
+          uint32_t cp = 0;
+          const size_t n = utf8_at(s, i, cp);
+          if (n == 0) fail(i, "invalid UTF-8");
+          char esc[16];
+          std::snprintf(esc, sizeof esc, cp > 0xFFFF ? "\\U%08X" : "\\u%04X", unsigned(cp));
+          out += esc;
+          i += n;
+          trimming = false;
+          continue;
+        }
+        trimming = false;
+        if (c == '\\' && i + 1 < s.size()) {
+          const char d = s[i + 1];
+          if (static_cast<unsigned char>(d) >= 0x80)
+            fail(i, "invalid escape sequence: a backslash before a non-ASCII character");
+          if (d == ' ' || d == '\t' || d == '\r' || d == '\n') {
+            trimming = true;
+            copy(1);
+          } else {
+            copy(2);
+          }
+          continue;
+        }
+        if (c == '"' && run(c) >= 3) {
+          copy(run(c));
+          in = In::Normal;
+          continue;
+        }
+        break;
+    }
+    copy(1);
+  }
+  return out;
 }
 
 // ------------------------------------------------------------ overrides
@@ -696,10 +857,15 @@ void apply_overrides(toml::table& root, const std::vector<std::string>& override
     toml::table parsed;
     const std::string doc = "x = " + raw;
     try {
-      parsed = toml::parse(std::string_view(doc));
+      parsed = toml::parse(toml_safe_text(doc));
     } catch (const toml::parse_error&) {
+    } catch (const TomlTextError&) {
     }
-    if (parsed.size() != 1 || !parsed.contains("x")) parsed = toml::table{{"x", raw}};
+    if (parsed.size() != 1 || !parsed.contains("x")) {
+      // A TOML string is UTF-8: anything else could not be written back (scene_to_toml).
+      if (!valid_utf8(raw)) fail_input("override \"" + text + "\": the value is not valid UTF-8");
+      parsed = toml::table{{"x", raw}};
+    }
     insert_at(root, path, *parsed.get("x"), text);
     std::string dotted;
     for (const auto& p : path) dotted += (dotted.empty() ? "" : ".") + p;
@@ -709,7 +875,9 @@ void apply_overrides(toml::table& root, const std::vector<std::string>& override
 
 toml::table parse_toml(const std::string& text, const std::string& origin) {
   try {
-    return toml::parse(std::string_view(text), std::string_view(origin));
+    return toml::parse(toml_safe_text(text), std::string_view(origin));
+  } catch (const TomlTextError& e) {
+    fail_input(origin + ":" + std::to_string(e.line) + ":" + std::to_string(e.column) + ": " + e.what);
   } catch (const toml::parse_error& e) {
     const auto& b = e.source().begin;
     fail_input(origin + ":" + std::to_string(b.line) + ":" + std::to_string(b.column) + ": " +

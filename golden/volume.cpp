@@ -132,11 +132,16 @@ void check_window(const std::string& spec, const std::array<double, 2>& w) {
   fail_volume(spec, s.str());
 }
 
+// Spacings are limited to [1e-6, 1e6] mm (1 nm .. 1 km): beyond, the float
+// gradient arithmetic (1/spacing) and the warp lose their range.
+static bool spacing_ok(double v) { return std::isfinite(v) && v >= kMinSpacingMm && v <= kMaxSpacingMm; }
+static const char* const kSpacingRange = "must be positive and finite, in [1e-06, 1e+06] mm";
+
 void check_spacing(const std::string& spec, const std::array<double, 3>& sp) {
   for (double v : sp)
-    if (!(std::isfinite(v) && v > 0.0)) {
+    if (!spacing_ok(v)) {
       std::ostringstream s;
-      s << "spacing " << sp[0] << "," << sp[1] << "," << sp[2] << " must be positive and finite";
+      s << "spacing " << sp[0] << "," << sp[1] << "," << sp[2] << " " << kSpacingRange;
       fail_volume(spec, s.str());
     }
 }
@@ -276,10 +281,10 @@ std::array<double, 3> resolve_spacing(const std::string& spec, const FileSpacing
   for (int i = 0; i < 3; ++i) {
     if (!file[i]) continue;
     double v = *file[i];
-    if (!(std::isfinite(v) && v > 0.0)) {
+    if (!spacing_ok(v)) {
       std::ostringstream s;
-      s << "spacing along " << "xyz"[i] << " in the file is " << v
-        << " (must be positive and finite; override with spacing=sx,sy,sz)";
+      s << "spacing along " << "xyz"[i] << " in the file is " << v << " (" << kSpacingRange
+        << "; override with spacing=sx,sy,sz)";
       fail_volume(spec, s.str());
     }
     out[i] = v;

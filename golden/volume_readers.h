@@ -39,6 +39,8 @@ int parse_bits(const std::string& spec, const std::string& value);
 // Checks user-given settings (from options or the query); bits 0 is auto.
 void check_option_bits(const std::string& spec, int bits);
 void check_window(const std::string& spec, const std::array<double, 2>& window);
+// Spacing: each in [kMinSpacingMm, kMaxSpacingMm].
+inline constexpr double kMinSpacingMm = 1e-6, kMaxSpacingMm = 1e6;
 void check_spacing(const std::string& spec, const std::array<double, 3>& spacing);
 
 // ---- sizes and limits ----------------------------------------------------

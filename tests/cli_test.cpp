@@ -133,8 +133,8 @@ TEST_F(Cli, GoldenWritesAllFiles) {
   EXPECT_EQ(files_in(dir_ / "out").size(), std::size(kOutputs)) << "temporaries left?";
 
   const auto summary = nlohmann::json::parse(slurp(dir_ / "out" / "summary.json"));
-  EXPECT_TRUE(summary["stats"]["wall_s"].is_number());
-  EXPECT_TRUE(summary["stats"]["samples_per_s"].is_number());
+  EXPECT_TRUE(summary["host"]["wall_s"].is_number());
+  EXPECT_TRUE(summary["host"]["samples_per_s"].is_number());
   EXPECT_GT(summary["stats"]["samples"].get<double>(), 0);
   EXPECT_EQ(summary["volume"]["dims"], nlohmann::json({16, 16, 16}));
   EXPECT_EQ(summary["frame"]["image"], nlohmann::json({64, 64}));

@@ -38,7 +38,10 @@ uint8_t to_8bit(float v) {
 }  // namespace
 
 void write_exr(const std::string& path, const Image& image) {
-  const OIIO::ImageSpec spec(image.width, image.height, 4, OIIO::TypeDesc::FLOAT);
+  OIIO::ImageSpec spec(image.width, image.height, 4, OIIO::TypeDesc::FLOAT);
+  // OIIO stamps EXRs with the current time unless DateTime is set; empty
+  // writes none, so the same image always gives the same bytes.
+  spec.attribute("DateTime", "");
   write_oiio(path, "exr", spec, image.pixels.data());
 }
 

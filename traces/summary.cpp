@@ -55,7 +55,6 @@ std::string golden_summary_json(const GoldenRun& run) {
   json j;
   j["command"] = run.command;
   j["vpsim_version"] = vpsim_version();
-  j["date_utc"] = utc_now();
   j["scene"] = {{"source", run.scene_source}, {"resolved", "scene.toml"}};
   j["volume"] = {
       {"source", v.source},       {"source_type", v.source_type},
@@ -72,23 +71,28 @@ std::string golden_summary_json(const GoldenRun& run) {
       {"sample_spacing_mm", f.sample_spacing_mm},
       {"image", {f.image_width, f.image_height}},
   };
-  j["stats"] = {
-      {"wall_s", s.wall_s},       {"samples", s.samples},
-      {"composited", s.composited}, {"rays", s.rays},
-      {"samples_per_s", samples_per_s(s)}, {"threads", run.threads},
-  };
-  j["descriptions"] = {
-      {"wall_s", "wall-clock time of the golden render, seconds"},
-      {"samples", "sample positions inside the volume"},
-      {"composited", "samples that reached compositing (not cropped or clipped away)"},
-      {"rays", "base-plane pixels with at least one sample"},
-      {"samples_per_s", "samples / wall_s"},
-      {"threads", "host threads the render used"},
-  };
+  // Counts of the render: the same bits for the same inputs, on any host.
+  j["stats"] = {{"samples", s.samples}, {"composited", s.composited}, {"rays", s.rays}};
+  // Everything that depends on the machine or the moment (not reproducible):
+  // a determinism check compares the summary without this object.
   j["host"] = {
+      {"date_utc", utc_now()},
+      {"wall_s", s.wall_s},
+      {"samples_per_s", samples_per_s(s)},
+      {"threads", run.threads},
       {"hostname", hostname()},
       {"cpu_model", cpu_model()},
       {"hardware_threads", std::thread::hardware_concurrency()},
+  };
+  j["descriptions"] = {
+      {"stats.samples", "sample positions inside the volume"},
+      {"stats.composited", "samples that reached compositing (not cropped or clipped away)"},
+      {"stats.rays", "base-plane pixels with at least one sample"},
+      {"host", "measurements and facts of this host and moment, not reproducible; every other field is"},
+      {"host.date_utc", "when the summary was written, UTC"},
+      {"host.wall_s", "wall-clock time of the golden render, seconds"},
+      {"host.samples_per_s", "stats.samples / host.wall_s"},
+      {"host.threads", "host threads the render used"},
   };
   j["outputs"] = run.outputs;
   return j.dump(2) + "\n";

@@ -1,5 +1,7 @@
 // The JSON summary written next to every result: what was run, on what, with
-// which frame set-up, how fast, on which host. Stat keys carry their unit
+// which frame set-up, how fast, on which host. Everything host- or time-
+// dependent (date, wall time, rates, threads, machine) is under "host", so the
+// rest is identical for identical runs. Keys carry their unit
 // (`_s` seconds, `_per_s` per second); "descriptions" says what each counts.
 #pragma once
 
