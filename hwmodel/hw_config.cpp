@@ -138,7 +138,7 @@ HwConfig parse_hw_config(const std::string& text, const std::string& origin,
     std::vector<std::pair<std::string, const toml::node*>> all;
     leaves(t, "", all);
     for (const auto& [name, node] : all) {
-      auto k = std::find_if(keys.begin(), keys.end(), [&](const Key& x) { return x.name == name; });
+      auto k = std::find_if(keys.begin(), keys.end(), [&n = name](const Key& x) { return x.name == n; });
       if (k == keys.end()) throw ConfigError(name, where + "unknown key (docs/hwmodel.md lists the keys)");
       k->read(*node, where);
     }

@@ -22,10 +22,11 @@ void write_text_atomic(const std::string& path, const std::string& text);
 // for file-system failures).
 void with_atomic_file(const std::string& path, const std::function<void(const std::string& tmp_path)>& write);
 
-// Several files that appear together or not at all. Each is written
-// atomically by its own writer and then add()ed; if the set is destroyed
-// before commit() (an exception), or the process is interrupted, the files
-// added so far are removed again.
+// Several files that appear together or not at all. Each is add()ed, then
+// written atomically by its own writer (added first, so that an interrupt
+// right after its rename still removes it); if the set is destroyed before
+// commit() (an exception), or the process is interrupted, the files added so
+// far are removed again.
 class FileSet {
  public:
   FileSet() = default;
@@ -33,7 +34,7 @@ class FileSet {
   FileSet& operator=(const FileSet&) = delete;
   ~FileSet();
 
-  void add(const std::string& path);  // a file just written in full
+  void add(const std::string& path);  // a file about to be written (or just written)
   void commit();                      // keep them all
   const std::vector<std::string>& paths() const { return paths_; }
 
