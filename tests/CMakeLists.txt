@@ -4,7 +4,7 @@ include(GoogleTest)
 function(vpsim_test name)
   add_executable(${name} ${name}.cpp ${ARGN})
   target_link_libraries(${name} PRIVATE vpsim_golden GTest::gtest_main)
-  target_compile_definitions(${name} PRIVATE VPSIM_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  target_compile_definitions(${name} PRIVATE VPSIM_TESTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
                                              VPSIM_BINARY="$<TARGET_FILE:vpsim>")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()

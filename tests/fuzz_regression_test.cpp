@@ -24,7 +24,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const fs::path kFuzzDir = fs::path(VPSIM_TEST_DATA).parent_path() / "fuzz";
+const fs::path kFuzzDir = fs::path(VPSIM_TESTS_DIR) / "fuzz";
 
 std::vector<fs::path> files_in(const fs::path& dir) {
   std::vector<fs::path> out;

@@ -18,7 +18,7 @@
 namespace vpsim {
 namespace {
 
-const std::string kDocs = std::string(VPSIM_TEST_DATA) + "/../../docs";
+const std::string kDocs = std::string(VPSIM_TESTS_DIR) + "/../docs";
 
 Scene parse(const std::string& text, const std::vector<std::string>& overrides = {}) {
   return parse_scene(text, "scene.toml", overrides);
