@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <iterator>
 #include <numeric>
 
 #include "golden/errors.h"
@@ -48,14 +49,10 @@ int burst_extent_k(const SdramConfig& m, int principal) {
   return 2;
 }
 
-}  // namespace
-
-ChipResult simulate(const HwConfig& config, const FrameSetup& frame, const Volume& volume,
-                    const std::function<void(double)>& progress) {
-  const auto start = std::chrono::steady_clock::now();
-  config.validate();
-  check_supported(frame);
-  const int P = config.pipelines;
+// The chip built for P pipelines (a validated config.pipelines).
+template <int P>
+ChipResult run(const HwConfig& config, const FrameSetup& frame, const Volume& volume,
+               const std::function<void(double)>& progress, std::chrono::steady_clock::time_point start) {
   const int nk = frame.pdims[2];
   // Four slices for the plane, room for the slices that share bursts with
   // the next ones (so no burst is read twice), and two slices of prefetch
@@ -82,25 +79,25 @@ ChipResult simulate(const HwConfig& config, const FrameSetup& frame, const Volum
   SliceMemory slice_memory(clock, frame, P, slots, volume.bits);
   SliceLoader loader(clock, frame, memory, slice_memory, slices, burst_extent_k(config.memory, frame.perm[2]));
   const int groups = slice_memory.groups_per_beam();
-  Sequencer sequencer(clock, frame, P, slice_memory, loader, planes, seq, config.interpolation_latency,
-                      volume.max_value());
-  InterpolateI interp_i(clock, frame, P, sequencer.quantities(), config.interpolation_latency);
-  InterpolateJK interp_jk(clock, frame, P, groups, sequencer.quantities(), config.interpolation_latency);
-  Gradient gradient(clock, frame, P, groups, config.gradient_latency);
-  Shader shader(clock, frame, P, config.shading_latency);
-  Compositor compositor(clock, frame, P, planes.back());
+  Sequencer<P> sequencer(clock, frame, slice_memory, loader, planes, seq, config.interpolation_latency,
+                         volume.max_value());
+  InterpolateI<P> interp_i(clock, frame, config.interpolation_latency);
+  InterpolateJK<P> interp_jk(clock, frame, groups, sequencer.quantities(), config.interpolation_latency);
+  Gradient<P> gradient(clock, frame, groups, config.gradient_latency);
+  Shader<P> shader(clock, frame, config.shading_latency);
+  Compositor<P> compositor(clock, frame, planes.back());
 
   // Each link holds the producing stage's pipeline registers (its latency)
   // plus link_fifo_depth groups of slack.
   const auto depth = [&](int latency) { return size_t(config.link_fifo_depth + latency); };
   const unsigned lane_bits = unsigned(32 * P);
-  sim::Fifo<ColumnGroup> columns(clock, "link.columns", depth(config.interpolation_latency),
-                                 lane_bits * unsigned(sequencer.quantities()));
-  sim::Fifo<ColumnGroup> lerped(clock, "link.lerped_i", depth(config.interpolation_latency),
-                                lane_bits * unsigned(sequencer.quantities()));
-  sim::Fifo<SampleGroup> samples(clock, "link.samples", depth(config.interpolation_latency), lane_bits * 6);
-  sim::Fifo<GradientGroup> gradients(clock, "link.gradients", depth(config.gradient_latency), lane_bits * 8);
-  sim::Fifo<ShadedGroup> shaded(clock, "link.shaded", depth(config.shading_latency), lane_bits * 9);
+  sim::Fifo<ColumnGroup<P>> columns(clock, "link.columns", depth(config.interpolation_latency),
+                                    lane_bits * unsigned(sequencer.quantities()));
+  sim::Fifo<ColumnGroup<P>> lerped(clock, "link.lerped_i", depth(config.interpolation_latency),
+                                   lane_bits * unsigned(sequencer.quantities()));
+  sim::Fifo<SampleGroup<P>> samples(clock, "link.samples", depth(config.interpolation_latency), lane_bits * 6);
+  sim::Fifo<GradientGroup<P>> gradients(clock, "link.gradients", depth(config.gradient_latency), lane_bits * 8);
+  sim::Fifo<ShadedGroup<P>> shaded(clock, "link.shaded", depth(config.shading_latency), lane_bits * 9);
 
   if (config.stall_rate > 0) {
     uint64_t s = config.seed;
@@ -176,6 +173,25 @@ ChipResult simulate(const HwConfig& config, const FrameSetup& frame, const Volum
   r.stats = stats.snapshot();
   r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;
+}
+
+}  // namespace
+
+ChipResult simulate(const HwConfig& config, const FrameSetup& frame, const Volume& volume,
+                    const std::function<void(double)>& progress) {
+  const auto start = std::chrono::steady_clock::now();
+  config.validate();
+  check_supported(frame);
+  static_assert(std::size(kLaneCounts) == 5 && kLaneCounts[4] == kMaxLanes);
+  switch (config.pipelines) {
+    case 1: return run<1>(config, frame, volume, progress, start);
+    case 2: return run<2>(config, frame, volume, progress, start);
+    case 4: return run<4>(config, frame, volume, progress, start);
+    case 8: return run<8>(config, frame, volume, progress, start);
+    case 16: return run<16>(config, frame, volume, progress, start);
+  }
+  VPSIM_CHECK(!"pipelines passed validate()");
+  return {};
 }
 
 }  // namespace vpsim::hw

@@ -2,15 +2,17 @@
 
 namespace vpsim::hw {
 
-Compositor::Compositor(const sim::Clock& clock, const FrameSetup& frame, int pipelines, int last_plane)
-    : clock_(clock), frame_(frame), P_(pipelines), last_plane_(last_plane),
-      states_(clock, "compositor.ray_states", size_t(frame.base_width) * size_t(frame.base_height), 160,
-              unsigned(pipelines), unsigned(pipelines)),
+template <int P>
+Compositor<P>::Compositor(const sim::Clock& clock, const FrameSetup& frame, int last_plane)
+    : clock_(clock), frame_(frame), last_plane_(last_plane),
+      states_(clock, "compositor.ray_states", size_t(frame.base_width) * size_t(frame.base_height), 160, unsigned(P),
+              unsigned(P)),
       base_(frame.base_width, frame.base_height) {}
 
 // The golden's per-sample steps (golden/raycaster.cpp render_band), on the
 // operands that arrived through the pipeline.
-void Compositor::update(ops::RayState& r, const ShadedGroup& g, int q) const {
+template <int P>
+inline void Compositor<P>::update(ops::RayState& r, const ShadedGroup<P>& g, int q) const {
   const float value = g.value[size_t(q)];
   const float previous = r.previous;
   const bool had_previous = r.has_previous;
@@ -30,10 +32,11 @@ void Compositor::update(ops::RayState& r, const ShadedGroup& g, int q) const {
   ops::composite(frame_, r, c, w);
 }
 
-void Compositor::tick(sim::Fifo<ShadedGroup>& in) {
+template <int P>
+void Compositor<P>::tick(sim::Fifo<ShadedGroup<P>>& in) {
   if (flushing_) {  // finished rays into the base-plane memory
     const size_t total = size_t(frame_.base_width) * size_t(frame_.base_height);
-    for (int q = 0; q < P_ && flushed_ < total; ++q, ++flushed_)
+    for (int q = 0; q < P && flushed_ < total; ++q, ++flushed_)
       base_.pixels[flushed_] = ops::finish_ray(frame_, states_.read(flushed_));
     ++activity.busy;
     return;
@@ -46,13 +49,13 @@ void Compositor::tick(sim::Fifo<ShadedGroup>& in) {
     ++activity.starved;
     return;
   }
-  const ShadedGroup g = in.pop();
+  const ShadedGroup<P>& g = in.front();
   if (g.valid) {
-    const PlaneGeometry pg = plane_geometry(frame_, g.pos.plane);
+    const PlaneGeometry& pg = plane_.of(frame_, g.pos.plane);
     const int v = g.pos.j - pg.shift_j;
-    for (int q = 0; q < P_; ++q) {
+    for (int q = 0; q < P; ++q) {
       if (!((g.valid >> q) & 1u)) continue;
-      const int u = -1 + g.pos.g * P_ + q - pg.shift_i;
+      const int u = -1 + g.pos.g * P + q - pg.shift_i;
       const size_t addr = size_t(v) * size_t(frame_.base_width) + size_t(u);
       ops::RayState r = states_.read(addr);
       ++samples;
@@ -64,6 +67,13 @@ void Compositor::tick(sim::Fifo<ShadedGroup>& in) {
   }
   ++activity.busy;
   if (g.pos.plane_last && g.pos.plane == last_plane_) flushing_ = true;
+  in.pop();
 }
+
+template class Compositor<1>;
+template class Compositor<2>;
+template class Compositor<4>;
+template class Compositor<8>;
+template class Compositor<16>;
 
 }  // namespace vpsim::hw

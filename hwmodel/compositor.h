@@ -18,10 +18,11 @@
 
 namespace vpsim::hw {
 
+template <int P>  // lanes (hwmodel/groups.h); instantiated in compositor.cpp for every P of kLaneCounts
 class Compositor {
  public:
-  Compositor(const sim::Clock& clock, const FrameSetup& frame, int pipelines, int last_plane);
-  void tick(sim::Fifo<ShadedGroup>& in);
+  Compositor(const sim::Clock& clock, const FrameSetup& frame, int last_plane);
+  void tick(sim::Fifo<ShadedGroup<P>>& in);
   bool done() const { return flushed_ == size_t(frame_.base_width) * size_t(frame_.base_height); }
   const Image& base_plane() const { return base_; }
   sim::Sram<ops::RayState>& states() { return states_; }
@@ -30,10 +31,12 @@ class Compositor {
   std::optional<sim::StallInjector> stalls;
 
  private:
-  void update(ops::RayState& r, const ShadedGroup& g, int q) const;
+  // Inlined, so the ray state stays in registers from the SRAM read to the write.
+  [[gnu::always_inline]] inline void update(ops::RayState& r, const ShadedGroup<P>& g, int q) const;
   const sim::Clock& clock_;
   const FrameSetup& frame_;
-  int P_, last_plane_;
+  int last_plane_;
+  PlaneRegisters plane_;
   sim::Sram<ops::RayState> states_;
   Image base_;
   bool flushing_ = false;

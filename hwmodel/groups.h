@@ -1,5 +1,13 @@
 // What moves between the pipeline stages: groups of P lanes (one per
 // pipeline) that advance together, one group per cycle per stage.
+//
+// P is a template parameter of every group and stage (the chip is built for
+// one of kLaneCounts), so a group holds exactly the chip's P lanes: the lane
+// loops have a fixed trip count and a group costs one short copy into and out
+// of each FIFO, whatever the largest supported P. The unit that makes a group
+// writes every field (no zero-fill first): quantities it does not use, such as
+// the colours without pre-classification, are 0. Lane arrays start on 16-byte
+// boundaries, where the host's FIFO copy reads them in whole vector stores.
 #pragma once
 
 #include <array>
@@ -10,6 +18,7 @@
 namespace vpsim::hw {
 
 inline constexpr int kMaxLanes = 16;
+inline constexpr int kLaneCounts[] = {1, 2, 4, 8, 16};  // the values of P the chip is built for
 
 // Per-voxel-column quantities carried through interpolation, in this order:
 // V(t), V(t+1), Dk(t), Dk(t+1) [, RGBA(t), RGBA(t+1) for pre-classification].
@@ -25,32 +34,41 @@ struct GroupPos {
   uint64_t ready = 0;       // first cycle the next stage may use it (stage latency)
 };
 
+template <int P>
 struct ColumnGroup {  // read from the slice memories, then lerped in i
   GroupPos pos;
-  std::array<std::array<float, kQuantities>, kMaxLanes> q;
+  alignas(16) std::array<std::array<float, kQuantities>, P> q;  // [lane][quantity]
 };
 
+template <int P>
 struct SampleGroup {  // interpolated samples of one plane
   GroupPos pos;
-  std::array<float, kMaxLanes> value;
-  std::array<float, kMaxLanes> grad_k;
-  std::array<arith::Rgba, kMaxLanes> colour;  // pre-classification only
+  alignas(16) std::array<float, P> value;
+  alignas(16) std::array<float, P> grad_k;
+  alignas(16) std::array<arith::Rgba, P> colour;  // pre-classification only
 };
 
+template <int P>
+struct BeamValues {  // a group's sample values only: a j-neighbour of the gradient
+  alignas(16) std::array<float, P> value;
+};
+
+template <int P>
 struct GradientGroup {  // samples with their physical gradients, interior beams only
   GroupPos pos;
-  std::array<float, kMaxLanes> value;
-  std::array<arith::Vec3f, kMaxLanes> gradient;
-  std::array<arith::Rgba, kMaxLanes> colour;
+  alignas(16) std::array<float, P> value;
+  alignas(16) std::array<arith::Vec3f, P> gradient;
+  alignas(16) std::array<arith::Rgba, P> colour;
 };
 
+template <int P>
 struct ShadedGroup {  // classified and shaded, with visibility, ready to composite
   GroupPos pos;
   uint32_t valid = 0;  // lanes holding a sample inside the volume
-  std::array<float, kMaxLanes> value;
-  std::array<float, kMaxLanes> weight;        // crop/clip visibility, 0 = dropped
-  std::array<arith::Rgba, kMaxLanes> colour;  // shaded (post/pre)
-  std::array<arith::Vec3f, kMaxLanes> gradient;  // preintegration shades in the compositor
+  alignas(16) std::array<float, P> value;
+  alignas(16) std::array<float, P> weight;          // crop/clip visibility, 0 = dropped
+  alignas(16) std::array<arith::Rgba, P> colour;    // shaded (post/pre)
+  alignas(16) std::array<arith::Vec3f, P> gradient;  // preintegration shades in the compositor
 };
 
 }  // namespace vpsim::hw

@@ -9,22 +9,6 @@ namespace {
 
 int clamp_slice(const FrameSetup& f, int t) { return std::clamp(t, 0, f.pdims[2] - 1); }
 
-// The plane registers of the group's plane, recomputed only when the plane changes.
-class GeometryCache {
- public:
-  const PlaneGeometry& of(const FrameSetup& f, int plane) {
-    if (plane != plane_) {
-      geometry_ = plane_geometry(f, plane);
-      plane_ = plane;
-    }
-    return geometry_;
-  }
-
- private:
-  int plane_ = -1;
-  PlaneGeometry geometry_;
-};
-
 bool take_stall(std::optional<sim::StallInjector>& s, Activity& a) {
   if (s && s->stall()) {
     ++a.stalled;
@@ -37,55 +21,62 @@ bool take_stall(std::optional<sim::StallInjector>& s, Activity& a) {
 
 // ---- Sequencer ------------------------------------------------------------
 
-Sequencer::Sequencer(const sim::Clock& clock, const FrameSetup& frame, int pipelines, SliceMemory& slices,
-                     SliceLoader& loader, const std::vector<int>& plane_order, const std::vector<int>& slice_seq,
-                     int latency, uint32_t voxel_max)
-    : clock_(clock), frame_(frame), P_(pipelines), groups_(slices.groups_per_beam()), latency_(latency),
-      slices_(slices), loader_(loader), planes_(plane_order), slice_seq_(slice_seq) {
+template <int P>
+Sequencer<P>::Sequencer(const sim::Clock& clock, const FrameSetup& frame, SliceMemory& slices, SliceLoader& loader,
+                        const std::vector<int>& plane_order, const std::vector<int>& slice_seq, int latency,
+                        uint32_t voxel_max)
+    : clock_(clock), frame_(frame), groups_(slices.groups_per_beam()), latency_(latency), slices_(slices),
+      loader_(loader), planes_(plane_order), slice_seq_(slice_seq) {
+  VPSIM_CHECK_EQ(slices.pipelines(), P);
   nq_ = frame.order == ClassifyOrder::Pre ? kQuantities : 4;
   if (frame.order == ClassifyOrder::Pre) colour_of_voxel_ = ops::voxel_colour_table(frame, voxel_max);
 }
 
-int Sequencer::needed_seq(int plane) const {
+template <int P>
+int Sequencer<P>::needed_seq(int plane) const {
   const int t = frame_.slice_of(plane);
   int n = 1 << 30;
   for (int d = -1; d <= 2; ++d) n = std::min(n, slice_seq_[size_t(clamp_slice(frame_, t + d))]);
   return n;
 }
 
-void Sequencer::tick(sim::Fifo<ColumnGroup>& out) {
+template <int P>
+void Sequencer<P>::tick(sim::Fifo<ColumnGroup<P>>& out) {
   if (done() || take_stall(stalls, activity)) return;
   if (!out.can_push()) {
     ++activity.blocked;
     return;
   }
   const int p = planes_[size_t(plane_index_)];
-  const int t = frame_.slice_of(p);
-  const int ts[4] = {clamp_slice(frame_, t - 1), t, clamp_slice(frame_, t + 1), clamp_slice(frame_, t + 2)};
-  for (int s : ts)
-    if (!loader_.complete(s)) {
-      ++activity.starved;  // waiting for voxels
-      return;
-    }
-  const int nj = frame_.pdims[1];
-  ColumnGroup c;
-  c.pos = {p, j_, g_, g_ == groups_ - 1, g_ == groups_ - 1 && j_ == nj, clock_.now + uint64_t(latency_)};
-  for (int q = 0; q < P_; ++q) {
-    const int i = -1 + g_ * P_ + q;
-    uint16_t v[4];
-    for (int s = 0; s < 4; ++s) v[s] = slices_.read(i, j_, ts[s]);
-    auto& x = c.q[size_t(q)];
-    x[kValue0] = float(v[1]);
-    x[kValue1] = float(v[2]);
-    x[kDiffK0] = arith::central_difference(float(v[0]), float(v[2]));
-    x[kDiffK1] = arith::central_difference(float(v[1]), float(v[3]));
-    if (nq_ == kQuantities) {
-      const arith::Rgba a = colour_of_voxel_[v[1]], b = colour_of_voxel_[v[2]];
-      const float ca[4] = {a.r, a.g, a.b, a.a}, cb[4] = {b.r, b.g, b.b, b.a};
-      for (int k = 0; k < 4; ++k) {
-        x[size_t(kColour0 + k)] = ca[k];
-        x[size_t(kColour1 + k)] = cb[k];
+  if (on_chip_ != plane_index_) {
+    // The plane's four slices; once on chip they stay until the plane is done.
+    const int t = frame_.slice_of(p);
+    const int ts[4] = {clamp_slice(frame_, t - 1), t, clamp_slice(frame_, t + 1), clamp_slice(frame_, t + 2)};
+    for (int s : ts)
+      if (!loader_.complete(s)) {
+        ++activity.starved;  // waiting for voxels
+        return;
       }
+    std::copy(ts, ts + 4, slices_of_plane_);
+    on_chip_ = plane_index_;
+  }
+  const int nj = frame_.pdims[1];
+  ColumnGroup<P> c;
+  c.pos = {p, j_, g_, g_ == groups_ - 1, g_ == groups_ - 1 && j_ == nj, clock_.now + uint64_t(latency_)};
+  uint16_t v[4][P];  // per slice t-1 .. t+2: lane q's voxel of column -1 + g*P + q
+  for (int s = 0; s < 4; ++s) slices_.read_group(g_, j_, slices_of_plane_[s], v[s]);
+  for (int q = 0; q < P; ++q) {
+    auto& x = c.q[size_t(q)];
+    x[kValue0] = float(v[1][q]);
+    x[kValue1] = float(v[2][q]);
+    x[kDiffK0] = arith::central_difference(float(v[0][q]), float(v[2][q]));
+    x[kDiffK1] = arith::central_difference(float(v[1][q]), float(v[3][q]));
+    const arith::Rgba a = nq_ == kQuantities ? colour_of_voxel_[v[1][q]] : arith::Rgba{};
+    const arith::Rgba b = nq_ == kQuantities ? colour_of_voxel_[v[2][q]] : arith::Rgba{};
+    const float ca[4] = {a.r, a.g, a.b, a.a}, cb[4] = {b.r, b.g, b.b, b.a};
+    for (int k = 0; k < 4; ++k) {
+      x[size_t(kColour0 + k)] = ca[k];
+      x[size_t(kColour1 + k)] = cb[k];
     }
   }
   out.push(c);
@@ -100,25 +91,29 @@ void Sequencer::tick(sim::Fifo<ColumnGroup>& out) {
 
 // ---- InterpolateI ---------------------------------------------------------
 
-ColumnGroup InterpolateI::lerp_i(const ColumnGroup& c, const ColumnGroup* next) const {
-  const float wi = plane_geometry(frame_, c.pos.plane).wi;
-  ColumnGroup o;
+template <int P>
+ColumnGroup<P> InterpolateI<P>::lerp_i(const ColumnGroup<P>& c, const ColumnGroup<P>* next) {
+  const float wi = plane_.of(frame_, c.pos.plane).wi;
+  ColumnGroup<P> o;
   o.pos = c.pos;
   o.pos.ready = clock_.now + uint64_t(latency_);
-  for (int q = 0; q < P_; ++q) {
+  for (int q = 0; q < P; ++q) {
     // Column i+1: the next lane; for the last lane the next group's first
     // (over the ring), or at the end of a beam the column itself (edge copies).
-    const auto& nb = q + 1 < P_ ? c.q[size_t(q + 1)] : (next ? next->q[0] : c.q[size_t(q)]);
-    for (int k = 0; k < nq_; ++k) o.q[size_t(q)][size_t(k)] = arith::lerp(c.q[size_t(q)][size_t(k)], nb[size_t(k)], wi);
+    // Every quantity goes through the lerp (unused ones are 0 and stay 0).
+    const auto& nb = q + 1 < P ? c.q[size_t(q + 1)] : (next ? next->q[0] : c.q[size_t(q)]);
+    for (int k = 0; k < kQuantities; ++k)
+      o.q[size_t(q)][size_t(k)] = arith::lerp(c.q[size_t(q)][size_t(k)], nb[size_t(k)], wi);
   }
   return o;
 }
 
-void InterpolateI::tick(sim::Fifo<ColumnGroup>& in, sim::Fifo<ColumnGroup>& out) {
+template <int P>
+void InterpolateI<P>::tick(sim::Fifo<ColumnGroup<P>>& in, sim::Fifo<ColumnGroup<P>>& out) {
   if (take_stall(stalls, activity)) return;
   const bool have_next = usable(in, clock_.now);
-  if (held_) {
-    const bool last = held_->pos.beam_last;
+  if (holding_) {
+    const bool last = held_.pos.beam_last;
     if (!last && !have_next) {
       ++activity.starved;
       return;
@@ -127,66 +122,75 @@ void InterpolateI::tick(sim::Fifo<ColumnGroup>& in, sim::Fifo<ColumnGroup>& out)
       ++activity.blocked;
       return;
     }
-    out.push(lerp_i(*held_, last ? nullptr : &in.front()));
+    out.push(lerp_i(held_, last ? nullptr : &in.front()));
     ++activity.busy;
-    held_.reset();
+    holding_ = false;
   } else if (!have_next) {
     ++activity.starved;
     return;
   }
-  if (usable(in, clock_.now)) held_ = in.pop();
+  if (have_next) {
+    held_ = in.front();
+    in.pop();
+    holding_ = true;
+  }
 }
 
 // ---- InterpolateJK --------------------------------------------------------
 
-InterpolateJK::InterpolateJK(const sim::Clock& clock, const FrameSetup& frame, int pipelines, int groups,
-                             int quantities, int latency)
-    : clock_(clock), frame_(frame), P_(pipelines), nq_(quantities), latency_(latency),
-      beam_(clock, "interp.beam_fifo", size_t(groups) + 1, unsigned(32 * quantities * pipelines)) {}
+template <int P>
+InterpolateJK<P>::InterpolateJK(const sim::Clock& clock, const FrameSetup& frame, int groups, int quantities,
+                                int latency)
+    : clock_(clock), frame_(frame), latency_(latency),
+      beam_(clock, "interp.beam_fifo", size_t(groups) + 1, unsigned(32 * quantities * P)) {}
 
-SampleGroup InterpolateJK::sample(const ColumnGroup& lo, const ColumnGroup& hi) const {
-  const PlaneGeometry g = plane_geometry(frame_, lo.pos.plane);
-  SampleGroup s;
+template <int P>
+SampleGroup<P> InterpolateJK<P>::sample(const ColumnGroup<P>& lo, const ColumnGroup<P>& hi) {
+  const PlaneGeometry& g = plane_.of(frame_, lo.pos.plane);
+  SampleGroup<P> s;
   s.pos = lo.pos;
   s.pos.ready = clock_.now + uint64_t(latency_);
-  for (int q = 0; q < P_; ++q) {
-    float b[kQuantities] = {};
-    for (int k = 0; k < nq_; ++k) b[k] = arith::lerp(lo.q[size_t(q)][size_t(k)], hi.q[size_t(q)][size_t(k)], g.wj);
+  for (int q = 0; q < P; ++q) {
+    float b[kQuantities];
+    for (int k = 0; k < kQuantities; ++k)
+      b[k] = arith::lerp(lo.q[size_t(q)][size_t(k)], hi.q[size_t(q)][size_t(k)], g.wj);
     s.value[size_t(q)] = arith::between_slices(b[kValue0], b[kValue1], g.wk);
     s.grad_k[size_t(q)] = arith::between_slices(b[kDiffK0], b[kDiffK1], g.wk);
-    if (nq_ == kQuantities)
-      s.colour[size_t(q)] =
-          arith::between_slices(arith::Rgba{b[kColour0], b[kColour0 + 1], b[kColour0 + 2], b[kColour0 + 3]},
-                                arith::Rgba{b[kColour1], b[kColour1 + 1], b[kColour1 + 2], b[kColour1 + 3]}, g.wk);
+    s.colour[size_t(q)] =
+        arith::between_slices(arith::Rgba{b[kColour0], b[kColour0 + 1], b[kColour0 + 2], b[kColour0 + 3]},
+                              arith::Rgba{b[kColour1], b[kColour1 + 1], b[kColour1 + 2], b[kColour1 + 3]}, g.wk);
   }
   return s;
 }
 
-void InterpolateJK::tick(sim::Fifo<ColumnGroup>& in, sim::Fifo<SampleGroup>& out) {
+template <int P>
+void InterpolateJK<P>::tick(sim::Fifo<ColumnGroup<P>>& in, sim::Fifo<SampleGroup<P>>& out) {
   if (take_stall(stalls, activity)) return;
   if (draining_) {  // beam Nj: its neighbour beyond is itself (edge copies)
     if (!out.can_push() || !beam_.can_pop()) {
       ++activity.blocked;
       return;
     }
-    const ColumnGroup a = beam_.pop();
+    const ColumnGroup<P>& a = beam_.front();
     out.push(sample(a, a));
-    ++activity.busy;
     if (a.pos.beam_last) draining_ = false;
+    beam_.pop();
+    ++activity.busy;
     return;
   }
   if (!usable(in, clock_.now)) {
     ++activity.starved;
     return;
   }
-  const ColumnGroup& a = in.front();
+  const ColumnGroup<P>& a = in.front();
   if (!beam_.can_push() || (a.pos.j >= 0 && !out.can_push())) {
     ++activity.blocked;
     return;
   }
   if (a.pos.j >= 0) {
     VPSIM_CHECK(beam_.can_pop());
-    out.push(sample(beam_.pop(), a));
+    out.push(sample(beam_.front(), a));
+    beam_.pop();
   }
   draining_ = a.pos.plane_last;
   beam_.push(in.pop());
@@ -195,43 +199,56 @@ void InterpolateJK::tick(sim::Fifo<ColumnGroup>& in, sim::Fifo<SampleGroup>& out
 
 // ---- Gradient -------------------------------------------------------------
 
-Gradient::Gradient(const sim::Clock& clock, const FrameSetup& frame, int pipelines, int groups, int latency)
-    : clock_(clock), frame_(frame), P_(pipelines), latency_(latency), gradients_(ops::needs_gradient(frame)),
-      beam1_(clock, "gradient.beam_fifo1", size_t(groups) + 1, unsigned(64 * pipelines)),
-      beam2_(clock, "gradient.beam_fifo2", size_t(groups) + 1, unsigned(64 * pipelines)) {}
+template <int P>
+Gradient<P>::Gradient(const sim::Clock& clock, const FrameSetup& frame, int groups, int latency)
+    : clock_(clock), frame_(frame), latency_(latency), gradients_(ops::needs_gradient(frame)),
+      beam1_(clock, "gradient.beam_fifo1", size_t(groups) + 1, unsigned(64 * P)),
+      beam2_(clock, "gradient.beam_fifo2", size_t(groups) + 1, unsigned(64 * P)) {}
 
-GradientGroup Gradient::finish(const Triple& t, const SampleGroup* prev, const SampleGroup* next) const {
-  GradientGroup o;
-  o.pos = t.centre.pos;
+template <int P>
+GradientGroup<P> Gradient<P>::finish(float left, float right) const {
+  const SampleGroup<P>& c = held_.centre;
+  GradientGroup<P> o;
+  o.pos = c.pos;
   o.pos.ready = clock_.now + uint64_t(latency_);
   // Beams -1 and Nj only served as neighbours: the plane ends with beam Nj-1.
   o.pos.plane_last = o.pos.beam_last && o.pos.j == frame_.pdims[1] - 1;
-  o.value = t.centre.value;
-  o.colour = t.centre.colour;
-  if (!gradients_) return o;
-  const auto& s = t.centre.value;
-  for (int q = 0; q < P_; ++q) {
-    // Neighbours in i: the lanes beside, across group boundaries over the ring.
-    // A missing one belongs to a halo column, whose gradient is never used.
-    const float left = q > 0 ? s[size_t(q - 1)] : (prev ? prev->value[size_t(P_ - 1)] : s[size_t(q)]);
-    const float right = q + 1 < P_ ? s[size_t(q + 1)] : (next ? next->value[0] : s[size_t(q)]);
-    const float gi = arith::central_difference(left, right);
-    const float gj = arith::central_difference(t.below.value[size_t(q)], t.above.value[size_t(q)]);
-    o.gradient[size_t(q)] = arith::physical_gradient(gi, gj, t.centre.grad_k[size_t(q)], frame_.inv_spacing);
+  o.value = c.value;
+  o.colour = c.colour;
+  if (!gradients_) {
+    o.gradient.fill({});
+    return o;
+  }
+  for (int q = 0; q < P; ++q) {
+    const float l = q > 0 ? c.value[size_t(q - 1)] : left;  // neighbours in i
+    const float r = q + 1 < P ? c.value[size_t(q + 1)] : right;
+    const float gi = arith::central_difference(l, r);
+    const float gj = arith::central_difference(held_.below.value[size_t(q)], held_.above.value[size_t(q)]);
+    o.gradient[size_t(q)] = arith::physical_gradient(gi, gj, c.grad_k[size_t(q)], frame_.inv_spacing);
   }
   return o;
 }
 
-void Gradient::tick(sim::Fifo<SampleGroup>& in, sim::Fifo<GradientGroup>& out) {
+// Finishes the held group. Its neighbours in i come over the ring from the
+// groups before and after it; a missing one belongs to a halo column, whose
+// gradient is never used (the group's own edge value stands in).
+template <int P>
+void Gradient<P>::emit(sim::Fifo<GradientGroup<P>>& out, const float* next_first) {
+  const auto& v = held_.centre.value;
+  out.push(finish(has_prev_ ? prev_last_ : v[0], next_first ? *next_first : v[P - 1]));
+  holding_ = false;
+}
+
+template <int P>
+void Gradient<P>::tick(sim::Fifo<SampleGroup<P>>& in, sim::Fifo<GradientGroup<P>>& out) {
   if (take_stall(stalls, activity)) return;
-  if (held_ && held_->centre.pos.beam_last) {  // the beam's last group needs no right neighbour
+  if (holding_ && held_.centre.pos.beam_last) {  // the beam's last group needs no right neighbour
     if (!out.can_push()) {
       ++activity.blocked;
       return;
     }
-    out.push(finish(*held_, prev_centre_ ? &*prev_centre_ : nullptr, nullptr));
-    held_.reset();
-    prev_centre_.reset();
+    emit(out, nullptr);
+    has_prev_ = false;
     ++activity.busy;
     return;
   }
@@ -250,7 +267,8 @@ void Gradient::tick(sim::Fifo<SampleGroup>& in, sim::Fifo<GradientGroup>& out) {
     ++activity.starved;
     return;
   }
-  const int j = in.front().pos.j;
+  const SampleGroup<P>& above = in.front();
+  const int j = above.pos.j;
   if (j == -1) {
     if (!beam1_.can_push()) {
       ++activity.blocked;
@@ -262,23 +280,30 @@ void Gradient::tick(sim::Fifo<SampleGroup>& in, sim::Fifo<GradientGroup>& out) {
       ++activity.blocked;
       return;
     }
-    beam2_.push(beam1_.pop());
+    beam2_.push(BeamValues<P>{beam1_.front().value});
+    beam1_.pop();
     beam1_.push(in.pop());
   } else {
     if (!beam1_.can_push() || !beam2_.can_push() || !beam1_.can_pop() || !beam2_.can_pop() ||
-        (held_ && !out.can_push())) {
+        (holding_ && !out.can_push())) {
       ++activity.blocked;
       return;
     }
-    Triple t{beam2_.pop(), beam1_.pop(), in.front()};
-    beam2_.push(t.centre);
-    const bool plane_last = in.front().pos.plane_last;
-    beam1_.push(in.pop());
-    if (held_) {
-      out.push(finish(*held_, prev_centre_ ? &*prev_centre_ : nullptr, &t.centre));
-      prev_centre_ = held_->centre;
+    // The new centre (beam j-1) is the held group's right neighbour in i.
+    const SampleGroup<P>& centre = beam1_.front();
+    if (holding_) {
+      emit(out, &centre.value[0]);
+      has_prev_ = true;
+      prev_last_ = held_.centre.value[P - 1];
     }
-    held_ = std::move(t);
+    held_.below = beam2_.pop();
+    held_.centre = centre;
+    held_.above.value = above.value;
+    holding_ = true;
+    beam1_.pop();
+    beam2_.push(BeamValues<P>{centre.value});
+    const bool plane_last = above.pos.plane_last;
+    beam1_.push(in.pop());
     if (plane_last) drain_ = int(beam1_.capacity()) - 1;
   }
   ++activity.busy;
@@ -286,7 +311,8 @@ void Gradient::tick(sim::Fifo<SampleGroup>& in, sim::Fifo<GradientGroup>& out) {
 
 // ---- Shader ---------------------------------------------------------------
 
-void Shader::tick(sim::Fifo<GradientGroup>& in, sim::Fifo<ShadedGroup>& out) {
+template <int P>
+void Shader<P>::tick(sim::Fifo<GradientGroup<P>>& in, sim::Fifo<ShadedGroup<P>>& out) {
   if (take_stall(stalls, activity)) return;
   if (!usable(in, clock_.now)) {
     ++activity.starved;
@@ -296,32 +322,51 @@ void Shader::tick(sim::Fifo<GradientGroup>& in, sim::Fifo<ShadedGroup>& out) {
     ++activity.blocked;
     return;
   }
-  const GradientGroup g = in.pop();
-  const PlaneGeometry pg = plane_geometry(frame_, g.pos.plane);
-  ShadedGroup o;
+  const GradientGroup<P>& g = in.front();
+  const PlaneGeometry& pg = plane_.of(frame_, g.pos.plane);
+  ShadedGroup<P> o;
   o.pos = g.pos;
   o.pos.ready = clock_.now + uint64_t(latency_);
+  o.value = g.value;
+  o.gradient = g.gradient;
   const int v = g.pos.j - pg.shift_j;
-  const bool alpha = ops::alpha_mode(frame_.mode) && frame_.order != ClassifyOrder::Preintegrated;
-  if (v >= pg.v_lo && v <= pg.v_hi) {
-    for (int q = 0; q < P_; ++q) {
-      const int u = -1 + g.pos.g * P_ + q - pg.shift_i;
-      if (u < pg.u_lo || u > pg.u_hi) continue;
+  const bool beam_inside = v >= pg.v_lo && v <= pg.v_hi;
+  uint64_t classified = 0;
+  for (int q = 0; q < P; ++q) {
+    const int u = -1 + g.pos.g * P + q - pg.shift_i;
+    float w = 0;  // lanes outside the volume: weight 0, no colour
+    arith::Rgba c;
+    if (beam_inside && u >= pg.u_lo && u <= pg.u_hi) {
       o.valid |= 1u << q;
-      const float w = ops::visibility(frame_, pg.pos_i(u), pg.pos_j(v), pg.pos_k);
-      o.weight[size_t(q)] = w;
-      o.value[size_t(q)] = g.value[size_t(q)];
-      o.gradient[size_t(q)] = g.gradient[size_t(q)];
-      if (!alpha || w == 0.0f) continue;
-      const arith::Rgba c =
-          frame_.order == ClassifyOrder::Post ? ops::classify_post(frame_, g.value[size_t(q)]) : g.colour[size_t(q)];
-      o.colour[size_t(q)] = ops::modulate_and_shade(frame_, c, g.gradient[size_t(q)]);
-      ++lut_reads;
-      ++shaded;
+      w = ops::visibility(frame_, pg.pos_i(u), pg.pos_j(v), pg.pos_k);
+      if (alpha_ && w != 0.0f) {
+        c = frame_.order == ClassifyOrder::Post ? ops::classify_post(frame_, g.value[size_t(q)]) : g.colour[size_t(q)];
+        c = ops::modulate_and_shade(frame_, c, g.gradient[size_t(q)]);
+        ++classified;
+      }
     }
+    o.weight[size_t(q)] = w;
+    o.colour[size_t(q)] = c;
   }
+  lut_reads += classified;
+  shaded += classified;
+  in.pop();
   out.push(o);
   ++activity.busy;
 }
+
+// Every stage for every P the chip is built for (kLaneCounts).
+#define VPSIM_STAGES_FOR(P)          \
+  template class Sequencer<P>;       \
+  template class InterpolateI<P>;    \
+  template class InterpolateJK<P>;   \
+  template class Gradient<P>;        \
+  template class Shader<P>;
+VPSIM_STAGES_FOR(1)
+VPSIM_STAGES_FOR(2)
+VPSIM_STAGES_FOR(4)
+VPSIM_STAGES_FOR(8)
+VPSIM_STAGES_FOR(16)
+#undef VPSIM_STAGES_FOR
 
 }  // namespace vpsim::hw

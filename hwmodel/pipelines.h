@@ -4,6 +4,8 @@
 // (beam FIFOs in j, the ring in i), classification/shading, and compositing
 // (hwmodel/compositor.h). Every value is computed by the golden's functions
 // (golden/arith.h, golden/sample_ops.h) with the operands the golden uses.
+// Each stage is a template on P, the lane count (hwmodel/groups.h); the
+// definitions live in pipelines.cpp, instantiated for every P of kLaneCounts.
 #pragma once
 
 #include <optional>
@@ -20,12 +22,13 @@ namespace vpsim::hw {
 // Walks planes (in compositing order), beams -1 .. Nj and groups of the sample
 // grid; when the four slices a plane needs are on chip, reads each lane's
 // column from them: V(t), V(t+1), Dk(t), Dk(t+1) [, colours of V(t), V(t+1)].
+template <int P>
 class Sequencer {
  public:
-  Sequencer(const sim::Clock& clock, const FrameSetup& frame, int pipelines, SliceMemory& slices,
+  Sequencer(const sim::Clock& clock, const FrameSetup& frame, SliceMemory& slices,
             SliceLoader& loader, const std::vector<int>& plane_order, const std::vector<int>& slice_seq,
             int latency, uint32_t voxel_max);
-  void tick(sim::Fifo<ColumnGroup>& out);
+  void tick(sim::Fifo<ColumnGroup<P>>& out);
   bool done() const { return plane_index_ == int(planes_.size()); }
   int planes_read() const { return plane_index_; }
   int quantities() const { return nq_; }
@@ -36,86 +39,104 @@ class Sequencer {
   int needed_seq(int plane) const;  // smallest sequence index of the slices a plane needs
   const sim::Clock& clock_;
   const FrameSetup& frame_;
-  int P_, groups_, latency_, nq_;
+  int groups_, latency_, nq_;
   SliceMemory& slices_;
   SliceLoader& loader_;
   std::vector<int> planes_;
   const std::vector<int>& slice_seq_;
   std::vector<arith::Rgba> colour_of_voxel_;  // pre-classification LUT
   int plane_index_ = 0, j_ = -1, g_ = 0;
+  int on_chip_ = -1;            // plane index whose four slices were found on chip
+  int slices_of_plane_[4] = {};  // its slices t-1 .. t+2 (clamped)
 };
 
 // Lerp in i: lane q needs column i+1, which lane q+1 holds; the last lane
 // gets lane 0's column of the next group over the ring, one group later.
+template <int P>
 class InterpolateI {
  public:
-  InterpolateI(const sim::Clock& clock, const FrameSetup& frame, int pipelines, int quantities, int latency)
-      : clock_(clock), frame_(frame), P_(pipelines), nq_(quantities), latency_(latency) {}
-  void tick(sim::Fifo<ColumnGroup>& in, sim::Fifo<ColumnGroup>& out);
+  InterpolateI(const sim::Clock& clock, const FrameSetup& frame, int latency)
+      : clock_(clock), frame_(frame), latency_(latency) {}
+  void tick(sim::Fifo<ColumnGroup<P>>& in, sim::Fifo<ColumnGroup<P>>& out);
   Activity activity;
   std::optional<sim::StallInjector> stalls;
 
  private:
-  ColumnGroup lerp_i(const ColumnGroup& c, const ColumnGroup* next) const;
+  ColumnGroup<P> lerp_i(const ColumnGroup<P>& c, const ColumnGroup<P>* next);
   const sim::Clock& clock_;
   const FrameSetup& frame_;
-  int P_, nq_, latency_;
-  std::optional<ColumnGroup> held_;
+  int latency_;
+  PlaneRegisters plane_;
+  bool holding_ = false;
+  ColumnGroup<P> held_;  // valid while holding_
 };
 
 // Lerp in j against the previous beam (a beam FIFO of one beam of groups),
 // then between slices: the plane's samples of beams -1 .. Nj.
+template <int P>
 class InterpolateJK {
  public:
-  InterpolateJK(const sim::Clock& clock, const FrameSetup& frame, int pipelines, int groups, int quantities,
-                int latency);
-  void tick(sim::Fifo<ColumnGroup>& in, sim::Fifo<SampleGroup>& out);
-  sim::Fifo<ColumnGroup>& beam_fifo() { return beam_; }
+  InterpolateJK(const sim::Clock& clock, const FrameSetup& frame, int groups, int quantities, int latency);
+  void tick(sim::Fifo<ColumnGroup<P>>& in, sim::Fifo<SampleGroup<P>>& out);
+  sim::Fifo<ColumnGroup<P>>& beam_fifo() { return beam_; }
   Activity activity;
   std::optional<sim::StallInjector> stalls;
 
  private:
-  SampleGroup sample(const ColumnGroup& lo, const ColumnGroup& hi) const;
+  SampleGroup<P> sample(const ColumnGroup<P>& lo, const ColumnGroup<P>& hi);
   const sim::Clock& clock_;
   const FrameSetup& frame_;
-  int P_, nq_, latency_;
-  sim::Fifo<ColumnGroup> beam_;
+  int latency_;
+  PlaneRegisters plane_;
+  sim::Fifo<ColumnGroup<P>> beam_;
   bool draining_ = false;  // emitting the plane's last beam (its j+1 neighbour is itself)
 };
 
 // Central differences: j from two beam FIFOs, i over the ring (the group
 // before and after), k interpolated upstream. Emits beams 0 .. Nj-1.
+// Beam FIFO 1 holds beam j (the next centres), beam FIFO 2 beam j-1, which
+// serves only as a j-neighbour: its sample values.
+template <int P>
 class Gradient {
  public:
-  Gradient(const sim::Clock& clock, const FrameSetup& frame, int pipelines, int groups, int latency);
-  void tick(sim::Fifo<SampleGroup>& in, sim::Fifo<GradientGroup>& out);
-  sim::Fifo<SampleGroup>& beam1() { return beam1_; }
-  sim::Fifo<SampleGroup>& beam2() { return beam2_; }
+  Gradient(const sim::Clock& clock, const FrameSetup& frame, int groups, int latency);
+  void tick(sim::Fifo<SampleGroup<P>>& in, sim::Fifo<GradientGroup<P>>& out);
+  sim::Fifo<SampleGroup<P>>& beam1() { return beam1_; }
+  sim::Fifo<BeamValues<P>>& beam2() { return beam2_; }
   Activity activity;
   std::optional<sim::StallInjector> stalls;
 
  private:
-  struct Triple {
-    SampleGroup below, centre, above;
+  struct Held {  // a centre group with its neighbours in j, waiting for its right neighbour in i
+    BeamValues<P> below, above;
+    SampleGroup<P> centre;
   };
-  GradientGroup finish(const Triple& t, const SampleGroup* prev, const SampleGroup* next) const;
+  // `left`, `right`: the sample values beside lanes 0 and P-1 (over the ring).
+  GradientGroup<P> finish(float left, float right) const;
+  void emit(sim::Fifo<GradientGroup<P>>& out, const float* next_first);
   const sim::Clock& clock_;
   const FrameSetup& frame_;
-  int P_, latency_;
+  int latency_;
   bool gradients_;
-  sim::Fifo<SampleGroup> beam1_, beam2_;
+  sim::Fifo<SampleGroup<P>> beam1_;
+  sim::Fifo<BeamValues<P>> beam2_;
   int drain_ = 0;  // groups of the last two beams still to discard
-  std::optional<Triple> held_;
-  std::optional<SampleGroup> prev_centre_;
+  bool holding_ = false;
+  Held held_;              // valid while holding_
+  bool has_prev_ = false;  // the held group has a left neighbour in its beam:
+  float prev_last_ = 0;    // its last lane's sample value
 };
 
 // Classification, gradient-magnitude modulation and Phong shading per lane,
 // with crop/clip visibility from the fixed-point position registers.
+template <int P>
 class Shader {
  public:
-  Shader(const sim::Clock& clock, const FrameSetup& frame, int pipelines, int latency)
-      : clock_(clock), frame_(frame), P_(pipelines), latency_(latency) {}
-  void tick(sim::Fifo<GradientGroup>& in, sim::Fifo<ShadedGroup>& out);
+  Shader(const sim::Clock& clock, const FrameSetup& frame, int latency)
+      : clock_(clock), frame_(frame), latency_(latency),
+        alpha_(ops::alpha_mode(frame.mode) && frame.order != ClassifyOrder::Preintegrated) {}
+  // Flattened: the per-sample operations (golden/sample_ops.h) inline into the lane loop.
+  [[gnu::flatten]] void tick(sim::Fifo<GradientGroup<P>>& in, sim::Fifo<ShadedGroup<P>>& out);
   Activity activity;
   uint64_t lut_reads = 0, shaded = 0;
   std::optional<sim::StallInjector> stalls;
@@ -123,7 +144,9 @@ class Shader {
  private:
   const sim::Clock& clock_;
   const FrameSetup& frame_;
-  int P_, latency_;
+  int latency_;
+  bool alpha_;  // classified and shaded here (preintegration shades in the compositor)
+  PlaneRegisters plane_;
 };
 
 }  // namespace vpsim::hw

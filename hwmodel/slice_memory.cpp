@@ -1,6 +1,7 @@
 #include "hwmodel/slice_memory.h"
 
 #include <algorithm>
+#include <bit>
 #include <string>
 
 #include "golden/errors.h"
@@ -10,13 +11,28 @@ namespace vpsim::hw {
 namespace {
 constexpr int kMaxBanks = 16;
 constexpr size_t kWriteBuffer = 64;  // entries of the de-skew write buffer
+
+// Voxels one burst spans along object axis a (within the volume): the mapper
+// packs aligned boxes of voxels into bursts (voxel_mapper.h), so this is the
+// first power of two at which burst_of changes, or the whole axis.
+int burst_extent(const VoxelMapper& m, int a) {
+  std::array<int, 3> p{0, 0, 0};
+  int e = 1;
+  for (; e < m.dims()[size_t(a)]; e *= 2) {
+    p[size_t(a)] = e;
+    if (m.burst_of(p[0], p[1], p[2]) != m.burst_of(0, 0, 0)) break;
+  }
+  return e;
+}
 }  // namespace
 
 SliceMemory::SliceMemory(const sim::Clock& clock, const FrameSetup& frame, int pipelines, int slots,
                          int voxel_bits)
-    : pipelines_(pipelines), slots_(slots) {
+    : pipelines_(pipelines), lane_bits_(std::countr_zero(unsigned(pipelines))), slots_(slots) {
+  VPSIM_CHECK(pipelines > 0 && (pipelines & (pipelines - 1)) == 0);
   groups_ = (frame.pdims[0] + 2 + pipelines - 1) / pipelines;  // columns -1 .. Ni, padded
   beams_ = frame.pdims[1] + 2;                                  // beams -1 .. Nj
+  for (int t = 0; t < frame.pdims[2]; ++t) slot_of_.push_back(t % slots);
   const size_t entries = size_t(slots) * size_t(beams_) * size_t(groups_);
   // Four reads per cycle (slices t-1 .. t+2); writes: a burst's words and their
   // edge copies can land in one bank in one cycle.
@@ -49,14 +65,16 @@ SliceLoader::SliceLoader(const sim::Clock& clock, const FrameSetup& frame, Voxel
     const bool same = n + 1 < int(order_.size()) && block_of(order_[size_t(n)]) == block_of(order_[size_t(n + 1)]);
     group_end_[size_t(n)] = same ? group_end_[size_t(n + 1)] : n;
   }
-  for (int a = 0; a < 3; ++a) obj_to_perm_[frame.perm[a]] = a;
-  written_.assign(size_t(slices.slots()), std::vector<uint8_t>(size_t(frame.pdims[0]) * size_t(frame.pdims[1])));
+  slice_voxels_ = size_t(frame.pdims[0]) * size_t(frame.pdims[1]);
+  written_.assign(size_t(slices.slots()) * slice_voxels_, 0);
   // Writes per slice: every voxel once, plus the copies of the edge columns and beams.
   const int copies_i = slices.groups_per_beam() * slices.pipelines() - frame.pdims[0];  // -1 and the padding
   remaining_.assign(size_t(nk), (frame.pdims[0] + copies_i) * (frame.pdims[1] + 2));
   completed_at_.assign(size_t(nk), ~uint64_t(0));
   covers_until_.assign(memory.mapper().bursts(), -1);
   ever_issued_.assign(memory.mapper().bursts(), 0);
+  queue_.reserve(memory.mapper().bursts());  // each burst once, unless too few slots
+  for (int a = 0; a < 2; ++a) burst_step_[size_t(a)] = burst_extent(memory.mapper(), frame.perm[a]);
 }
 
 bool SliceLoader::complete(int t) const { return completed_at_[size_t(t)] < clock_.now; }
@@ -71,18 +89,22 @@ bool SliceLoader::done() const {
 void SliceLoader::allocate_next() {
   constexpr int kQueued = 1 << 30;
   while (allocated_ < int(order_.size()) && allocated_ - slices_.slots() < released_ &&
-         (group_end_[size_t(allocated_)] - slices_.slots() < released_ ||
-          group_end_[size_t(allocated_)] - allocated_ >= slices_.slots())) {
+         (group_end_[size_t(allocated_)] - slices_.slots() < released_ ||  // the whole group fits
+          allocated_ <= released_ + 3)) {  // or the current plane needs it: take what fits (re-reads)
     const int n = allocated_++;
     const int t = order_[size_t(n)];
-    auto& seen = written_[size_t(t % slices_.slots())];
-    std::fill(seen.begin(), seen.end(), 0);
+    uint8_t* seen = &written_[size_t(slices_.slot_of(t)) * slice_voxels_];
+    std::fill(seen, seen + slice_voxels_, 0);
     const VoxelMapper& map = memory_.mapper();
-    for (int j = 0; j < frame_.pdims[1]; ++j)
-      for (int i = 0; i < frame_.pdims[0]; ++i) {
-        const auto p = frame_.object_position(int64_t(i) * arith::kOne, int64_t(j) * arith::kOne,
-                                              int64_t(t) * arith::kOne);
-        const uint32_t b = map.burst_of(int(p[0]), int(p[1]), int(p[2]));
+    std::array<int, 3> obj{};  // object coordinates of voxel (i, j, t): FrameSetup::object_position
+    obj[size_t(frame_.perm[2])] = frame_.flip_k ? frame_.pdims[2] - 1 - t : t;
+    // The first voxel of each burst in raster order (j, i), which is where a
+    // walk over every voxel of the slice would meet that burst first.
+    for (int j = 0; j < frame_.pdims[1]; j += burst_step_[1])
+      for (int i = 0; i < frame_.pdims[0]; i += burst_step_[0]) {
+        obj[size_t(frame_.perm[1])] = j;
+        obj[size_t(frame_.perm[0])] = i;
+        const uint32_t b = map.burst_of(obj[0], obj[1], obj[2]);
         if (covers_until_[b] > n) continue;
         covers_until_[b] = kQueued;
         queue_.push_back(b);
@@ -95,8 +117,10 @@ void SliceLoader::issue() {
   // In order: a burst waits while its module's request FIFO is full.
   if (next_request_ == queue_.size()) return;
   const uint32_t b = queue_[next_request_];
-  auto& fifo = memory_.request_fifo(memory_.mapper().location(b).module);
+  if (next_module_ < 0) next_module_ = int(memory_.mapper().location(b).module);  // once per burst
+  auto& fifo = memory_.request_fifo(unsigned(next_module_));
   if (!fifo.can_push()) return;
+  next_module_ = -1;
   fifo.push({uint64_t(b), b});
   if (ever_issued_[b]) ++reread_;
   ever_issued_[b] = 1;
@@ -143,13 +167,11 @@ void SliceLoader::accept(const BurstResponse& r) {
   for (unsigned w = 0; w < kBurstWords; ++w) {
     if (!((bv.valid >> w) & 1u)) continue;
     const std::array<int, 3> obj{bv.at[w].x, bv.at[w].y, bv.at[w].z};
-    std::array<int, 3> perm{};
-    for (int c = 0; c < 3; ++c) perm[obj_to_perm_[c]] = obj[c];
-    const int i = perm[0], j = perm[1];
-    const int t = frame_.flip_k ? frame_.pdims[2] - 1 - perm[2] : perm[2];
+    const int i = obj[size_t(frame_.perm[0])], j = obj[size_t(frame_.perm[1])], k = obj[size_t(frame_.perm[2])];
+    const int t = frame_.flip_k ? frame_.pdims[2] - 1 - k : k;
     const int n = seq_of_[size_t(t)];
     if (n >= allocated_ || n < allocated_ - slices_.slots()) continue;  // no slot: read again later
-    uint8_t& seen = written_[size_t(t % slices_.slots())][size_t(j) * size_t(ni) + size_t(i)];
+    uint8_t& seen = written_[size_t(slices_.slot_of(t)) * slice_voxels_ + size_t(j) * size_t(ni) + size_t(i)];
     if (seen) continue;
     seen = 1;
     store(i, j, t, r.words[w]);

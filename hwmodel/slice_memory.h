@@ -30,22 +30,33 @@ class SliceMemory {
   SliceMemory(const sim::Clock& clock, const FrameSetup& frame, int pipelines, int slots, int voxel_bits);
 
   int slots() const { return slots_; }
+  int slot_of(int t) const { return slot_of_[size_t(t)]; }  // t mod slots
   int pipelines() const { return pipelines_; }
   int groups_per_beam() const { return groups_; }
   uint64_t storage_bits() const;
   // Voxel of column i, beam j of slice t, read by the pipeline that owns column i.
   uint16_t read(int i, int j, int t) { return banks_[lane_of(i)]->read(address(i, j, t)); }
+  // The voxels of group g (columns -1 + g*P .. g*P + P-2) of beam j, slice t:
+  // lane q's from bank q, all at one address. P must be pipelines().
+  template <int P>
+  void read_group(int g, int j, int t, uint16_t (&v)[P]) {
+    const size_t a = group_address(g, j, t);
+    for (int q = 0; q < P; ++q) v[q] = banks_[size_t(q)]->read(a);
+  }
   void write(int i, int j, int t, uint16_t v) { banks_[lane_of(i)]->write(address(i, j, t), v); }
   int bank_of(int i) const { return lane_of(i); }
   static constexpr unsigned kWritePorts = 4;  // per bank and cycle: half a 2x2x2 block
   void register_stats(sim::Registry& registry);
 
  private:
-  int lane_of(int i) const { return (i + 1) % pipelines_; }
-  size_t address(int i, int j, int t) const {
-    return (size_t(t % slots_) * size_t(beams_) + size_t(j + 1)) * size_t(groups_) + size_t((i + 1) / pipelines_);
+  // Columns i >= -1 and P a power of two: lane and group by mask and shift.
+  int lane_of(int i) const { return (i + 1) & (pipelines_ - 1); }
+  size_t group_address(int g, int j, int t) const {
+    return (size_t(slot_of(t)) * size_t(beams_) + size_t(j + 1)) * size_t(groups_) + size_t(g);
   }
-  int pipelines_, slots_, groups_, beams_;
+  size_t address(int i, int j, int t) const { return group_address((i + 1) >> lane_bits_, j, t); }
+  int pipelines_, lane_bits_, slots_, groups_, beams_;
+  std::vector<int> slot_of_;  // by slice
   std::vector<std::unique_ptr<sim::Sram<uint16_t>>> banks_;
 };
 
@@ -85,7 +96,8 @@ class SliceLoader {
   std::vector<int> group_end_;         // by sequence index: last index of the slices sharing its bursts
   int allocated_ = 0;                  // slices order_[0 .. allocated_) hold (or held) a slot
   int released_ = 0;
-  std::vector<std::vector<uint8_t>> written_;  // per slot: voxel (i, j) on chip
+  size_t slice_voxels_ = 0;                    // Ni x Nj
+  std::vector<uint8_t> written_;               // per slot, Ni x Nj: voxel (i, j) on chip
   std::vector<int> remaining_;                 // per slice: voxel writes (edge copies included) still missing
   std::vector<uint64_t> completed_at_;         // per slice: cycle of its last write
   struct PendingWrite {
@@ -97,11 +109,12 @@ class SliceLoader {
   uint64_t peak_pending_ = 0;
   std::vector<uint32_t> queue_;                // bursts to request, in order
   size_t next_request_ = 0;
+  int next_module_ = -1;                       // module of queue_[next_request_], once looked up
+  std::array<int, 2> burst_step_{1, 1};        // voxels per burst along i and j
   // Per burst: slices with sequence index below this get its voxels (it was
   // requested, or is queued, while they held slots). -1: never requested.
   std::vector<int> covers_until_;
   std::vector<uint8_t> ever_issued_;
-  std::array<int, 3> obj_to_perm_{};           // object axis -> permuted axis
   uint64_t requested_ = 0, reread_ = 0, writes_ = 0;
   bool progress_ = false;
 };

@@ -1,10 +1,12 @@
 // Helpers every pipeline stage uses: stamped inter-stage FIFOs (an entry is
-// usable once its stage latency has passed) and per-unit activity counters.
+// usable once its stage latency has passed), per-unit activity counters, and
+// each stage's copy of the plane registers.
 #pragma once
 
 #include <cstdint>
 #include <string>
 
+#include "golden/frame.h"
 #include "sim/fifo.h"
 #include "sim/registry.h"
 #include "sim/stall.h"
@@ -28,6 +30,23 @@ struct Activity {
     s.add_counter(unit + ".blocked", "cycles", "cycles its output FIFO was full", &blocked);
     s.add_counter(unit + ".stalled", "cycles", "cycles lost to injected random stalls", &stalled);
   }
+};
+
+// A stage's plane registers (the ray template of the group's plane), loaded
+// when the first group of a new plane reaches the stage.
+class PlaneRegisters {
+ public:
+  const PlaneGeometry& of(const FrameSetup& f, int plane) {
+    if (plane != plane_) {
+      geometry_ = plane_geometry(f, plane);
+      plane_ = plane;
+    }
+    return geometry_;
+  }
+
+ private:
+  int plane_ = -1;
+  PlaneGeometry geometry_;
 };
 
 }  // namespace vpsim::hw

@@ -1,6 +1,7 @@
 // The hardware model's base plane equals the golden's in every bit.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 #include <random>
 #include <sstream>
@@ -11,6 +12,7 @@
 #include "golden/scene.h"
 #include "hwmodel/chip.h"
 #include "hwmodel/config_error.h"
+#include "hwmodel/voxel_memory/voxel_mapper.h"
 
 namespace vpsim {
 namespace {
@@ -179,6 +181,96 @@ TEST(HwModel, BadConfigurationsAreErrors) {
   EXPECT_THROW(check({"builtin:sphere?n=8", {}, h}), hw::ConfigError);
   EXPECT_THROW(check({"builtin:sphere?n=8", {"sampling.gradient=\"voxel-interpolated\""}, hw::HwConfig{}}),
                InputError);
+}
+
+}  // namespace
+}  // namespace vpsim
+
+namespace vpsim {
+namespace {
+
+double stat(const hw::ChipResult& r, const std::string& name) {
+  for (const auto& e : r.stats)
+    if (e.name == name) return e.value;
+  ADD_FAILURE() << "no stat " << name;
+  return 0;
+}
+
+// docs/hwmodel.md: with ideal memory the gradient stage is the bottleneck: per
+// plane it takes the (Nj+2)·G groups the sequencer issues, one more cycle for
+// each of the Nj beams it emits and G to discard the last two beams; then the
+// compositor flushes Wu·Wv/P rays; the first slices arrive at one burst
+// request per cycle.
+TEST(HwModel, CyclesMatchTheAnalyticBound) {
+  for (int P : {1, 4, 8}) {
+    for (const char* dir : {"view.direction=[0.2,0.3,-1.0]", "view.direction=[1.0,0.4,0.1]"}) {
+      const Volume vol = load_volume("builtin:marschner-lobb?dims=40x36x32&bits=12");
+      const FrameSetup f = make_frame(default_scene({dir}), vol);
+      hw::HwConfig h = ideal(P);
+      const hw::ChipResult r = hw::simulate(h, f, vol);
+      const double G = std::ceil((f.pdims[0] + 2.0) / P);
+      const double per_plane = (f.pdims[1] + 2) * G + f.pdims[1] + G;
+      const double first_slices = 4.0 * f.pdims[0] * f.pdims[1] / 8.0;  // bursts of 8 voxels
+      const double bound = f.planes * per_plane + double(f.base_width) * f.base_height / P + first_slices;
+      EXPECT_NEAR(double(r.cycles), bound, 0.05 * bound) << "P=" << P << " " << dir;
+      // And the sample rate is the pipelines' except for the halo and the
+      // padding of the last group (large here: 42 columns in groups of 8).
+      EXPECT_GT(double(r.samples) / double(r.cycles), 0.55 * P);
+    }
+  }
+}
+
+TEST(HwModel, EveryBurstIsReadOnce) {
+  for (auto layout : {hw::VoxelLayout::Blocked, hw::VoxelLayout::Skewed, hw::VoxelLayout::Linear}) {
+    hw::HwConfig h;
+    h.memory.layout = layout;
+    const Volume vol = load_volume("builtin:noise?dims=21x18x15&bits=12");
+    const FrameSetup f = make_frame(default_scene({"view.direction=[0.3,-0.2,1.0]"}), vol);
+    const hw::ChipResult r = hw::simulate(h, f, vol);
+    EXPECT_EQ(stat(r, "loader.bursts_reread"), 0) << hw::layout_name(layout);
+    // Bytes read = the volume's bursts (padding words of partial bursts included).
+    const hw::VoxelMapper mapper(h.memory, vol.dims);
+    EXPECT_EQ(stat(r, "voxmem.bursts"), double(mapper.bursts())) << hw::layout_name(layout);
+  }
+}
+
+TEST(HwModel, TooFewSliceSlotsReadBurstsAgainButStayExact) {
+  hw::HwConfig h;
+  h.slice_slots = 4;  // below what 2x2x2 bursts need for one pass
+  const hw::ChipResult r =
+      check({"builtin:noise?dims=21x18x15&bits=12", {"view.direction=[0.3,-0.2,1.0]"}, h});
+  EXPECT_GT(stat(r, "loader.bursts_reread"), 0);
+}
+
+}  // namespace
+}  // namespace vpsim
+
+namespace vpsim {
+namespace {
+
+// The loader finds a slice's bursts by visiting one voxel per burst (the
+// burst's first along i and j): linear bursts (8 voxels along x) with x as the
+// i, the j and the principal axis, and 2x2x2 blocks, on sizes that leave
+// partial bursts. A missed burst would leave a slice incomplete (watchdog).
+TEST(HwModel, LoaderQueuesEveryBurstOnceWhateverTheAxes) {
+  const std::string volume = "builtin:marschner-lobb?dims=37x29x21&bits=12";
+  const Volume vol = load_volume(volume);
+  std::vector<int> x_axis;  // the permuted axis object x became, per view
+  for (auto layout : {hw::VoxelLayout::Linear, hw::VoxelLayout::Blocked}) {
+    for (const char* dir : {"view.direction=[0.2,0.3,-1.0]", "view.direction=[0.3,1.0,0.2]",
+                            "view.direction=[-1.0,0.4,0.1]"}) {
+      hw::HwConfig h;
+      h.memory.layout = layout;
+      const hw::ChipResult r = check({volume, {dir, "view.width=48", "view.height=48"}, h});
+      EXPECT_EQ(stat(r, "loader.bursts_reread"), 0) << hw::layout_name(layout) << " " << dir;
+      EXPECT_EQ(stat(r, "voxmem.bursts"), double(hw::VoxelMapper(h.memory, vol.dims).bursts()))
+          << hw::layout_name(layout) << " " << dir;
+      const FrameSetup f = make_frame(default_scene({dir}), vol);
+      for (int a = 0; a < 3; ++a)
+        if (f.perm[size_t(a)] == 0) x_axis.push_back(a);
+    }
+  }
+  EXPECT_EQ(x_axis, (std::vector<int>{0, 1, 2, 0, 1, 2}));
 }
 
 }  // namespace

@@ -7,3 +7,6 @@ target_link_libraries(golden_bench PRIVATE vpsim_golden benchmark::benchmark)
 
 add_executable(sim_bench bench/sim_bench.cpp)
 target_link_libraries(sim_bench PRIVATE vpsim_sim benchmark::benchmark)
+
+add_executable(chip_bench bench/chip_bench.cpp)
+target_link_libraries(chip_bench PRIVATE vpsim_hwmodel benchmark::benchmark)
