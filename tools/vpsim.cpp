@@ -81,6 +81,18 @@ std::string rgba_text(const arith::Rgba& p) {
   return num(p.r, 9) + " " + num(p.g, 9) + " " + num(p.b, 9) + " " + num(p.a, 9);
 }
 
+// The scene's volume with the scene's conversion options and memory limit.
+Volume load_scene_volume(const Scene& scene) {
+  VolumeLoadOptions options;
+  options.bits = scene.volume.bits;
+  options.window = scene.volume.window;
+  options.spacing = scene.volume.spacing;
+  // Saturating: a max_mib beyond 2^44 MiB would overflow the conversion.
+  const double max_bytes = scene.volume.max_mib * double(1 << 20);
+  options.max_bytes = max_bytes < 0x1p64 ? uint64_t(max_bytes) : UINT64_MAX;
+  return load_volume(scene.volume.source, options);
+}
+
 // --- vpsim golden ---
 struct GoldenArgs {
   std::string scene_file, volume, out;
@@ -98,14 +110,7 @@ int run_golden(const GoldenArgs& args, const std::string& command) {
                                         : load_scene_file(args.scene_file, args.params);
   if (!args.volume.empty()) scene.volume.source = args.volume;
 
-  VolumeLoadOptions options;
-  options.bits = scene.volume.bits;
-  options.window = scene.volume.window;
-  options.spacing = scene.volume.spacing;
-  // Saturating: a max_mib beyond 2^44 MiB would overflow the conversion.
-  const double max_bytes = scene.volume.max_mib * double(1 << 20);
-  options.max_bytes = max_bytes < 0x1p64 ? uint64_t(max_bytes) : UINT64_MAX;
-  const Volume volume = load_volume(scene.volume.source, options);
+  const Volume volume = load_scene_volume(scene);
   const FrameSetup frame = make_frame(scene, volume);
   const GoldenResult result = render_golden(frame, volume, args.threads);
   const Image image = warp_to_image(result.base_plane, frame);
@@ -155,16 +160,6 @@ struct RunArgs {
   std::vector<std::string> hw_params;
   bool check = false;
 };
-
-Volume load_scene_volume(const Scene& scene) {
-  VolumeLoadOptions options;
-  options.bits = scene.volume.bits;
-  options.window = scene.volume.window;
-  options.spacing = scene.volume.spacing;
-  const double max_bytes = scene.volume.max_mib * double(1 << 20);
-  options.max_bytes = max_bytes < 0x1p64 ? uint64_t(max_bytes) : UINT64_MAX;
-  return load_volume(scene.volume.source, options);
-}
 
 int run_sim(const RunArgs& args, const std::string& command) {
   const GoldenArgs& sa = args.scene;
