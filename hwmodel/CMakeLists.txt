@@ -3,6 +3,7 @@ add_library(vpsim_hwmodel STATIC
   voxel_memory/sdram_config.cpp   # SdramConfig: parameters, defaults, validation, layout names
   voxel_memory/voxel_mapper.cpp   # VoxelMapper: voxel <-> burst <-> (module, bank, row, column)
   voxel_memory/voxel_memory.cpp   # VoxelMemory: SDRAM controllers, timing, back-pressure, stats
+  sections.cpp                    # sectioning: strips of the sample grid, in processing order
   slice_memory.cpp                # slice memories and the loader (address generator, de-skew)
   pipelines.cpp                   # interpolation, gradient and shading stages, P lanes each
   compositor.cpp                  # compositing buffer and base-plane memory

@@ -9,6 +9,7 @@
 #include "hwmodel/compositor.h"
 #include "hwmodel/config_error.h"
 #include "hwmodel/pipelines.h"
+#include "hwmodel/sections.h"
 #include "hwmodel/slice_memory.h"
 #include "hwmodel/voxel_memory/voxel_memory.h"
 #include "sim/registry.h"
@@ -22,6 +23,9 @@ void HwConfig::validate() const {
   if (slice_slots != 0 && slice_slots < 4)
     throw ConfigError("slice_slots", "a plane reads four slices (t-1 .. t+2): need >= 4, got " +
                                          std::to_string(slice_slots));
+  if (section_width < 0 || section_width > 1 << 16)
+    throw ConfigError("section_width", "must be 0 (no sectioning) or 1 .. 65536 columns, got " +
+                                           std::to_string(section_width));
   if (link_fifo_depth < 2)
     throw ConfigError("link_fifo_depth", "one group per cycle needs >= 2, got " + std::to_string(link_fifo_depth));
   for (auto [key, v] : {std::pair{"interpolation_latency", interpolation_latency},
@@ -63,29 +67,31 @@ ChipResult run(const HwConfig& config, const FrameSetup& frame, const Volume& vo
   // Compositing order: planes (and the slices they need) front to back, or back to front.
   const bool reverse = frame.mode == CompositeMode::BackToFront;
   std::vector<int> planes(static_cast<size_t>(frame.planes));
-  std::vector<int> slices(static_cast<size_t>(nk)), seq(static_cast<size_t>(nk));
+  std::vector<int> slices(static_cast<size_t>(nk));
   std::iota(planes.begin(), planes.end(), 0);
   std::iota(slices.begin(), slices.end(), 0);
   if (reverse) {
     std::reverse(planes.begin(), planes.end());
     std::reverse(slices.begin(), slices.end());
   }
-  for (int n = 0; n < nk; ++n) seq[size_t(slices[size_t(n)])] = n;
+
+  const std::vector<Section> sections = make_sections(frame, config.section_width, P, planes);
+  const int groups = sections.front().groups;
 
   sim::Clock clock;
   sim::Stats stats;
   sim::Registry registry(stats);
   VoxelMemory memory(clock, config.memory, volume);
-  SliceMemory slice_memory(clock, frame, P, slots, volume.bits);
-  SliceLoader loader(clock, frame, memory, slice_memory, slices, burst_extent_k(config.memory, frame.perm[2]));
-  const int groups = slice_memory.groups_per_beam();
-  Sequencer<P> sequencer(clock, frame, slice_memory, loader, planes, seq, config.interpolation_latency,
-                         volume.max_value());
+  SliceMemory slice_memory(clock, frame, P, slots, groups, volume.bits);
+  SliceLoader loader(clock, frame, memory, slice_memory, slices, sections,
+                     burst_extent_k(config.memory, frame.perm[2]));
+  Sequencer<P> sequencer(clock, frame, slice_memory, loader, planes, int(sections.size()),
+                         config.interpolation_latency, volume.max_value());
   InterpolateI<P> interp_i(clock, frame, config.interpolation_latency);
   InterpolateJK<P> interp_jk(clock, frame, groups, sequencer.quantities(), config.interpolation_latency);
   Gradient<P> gradient(clock, frame, groups, config.gradient_latency);
-  Shader<P> shader(clock, frame, config.shading_latency);
-  Compositor<P> compositor(clock, frame, planes.back());
+  Shader<P> shader(clock, frame, sections, config.shading_latency);
+  Compositor<P> compositor(clock, frame, sections, planes.back());
 
   // Each link holds the producing stage's pipeline registers (its latency)
   // plus link_fifo_depth groups of slack.
@@ -157,7 +163,7 @@ ChipResult run(const HwConfig& config, const FrameSetup& frame, const Volume& vo
     }
     watchdog.check();
     if (progress && clock.now > 0 && (clock.now & ((uint64_t(1) << 20) - 1)) == 0)
-      progress(double(sequencer.planes_read()) / double(frame.planes));
+      progress(double(sequencer.planes_read()) / double(frame.planes * int(sections.size())));
     ++clock.now;
   }
 

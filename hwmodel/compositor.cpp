@@ -3,8 +3,9 @@
 namespace vpsim::hw {
 
 template <int P>
-Compositor<P>::Compositor(const sim::Clock& clock, const FrameSetup& frame, int last_plane)
-    : clock_(clock), frame_(frame), last_plane_(last_plane),
+Compositor<P>::Compositor(const sim::Clock& clock, const FrameSetup& frame, const std::vector<Section>& sections,
+                          int last_plane)
+    : clock_(clock), frame_(frame), sections_(sections), last_plane_(last_plane),
       states_(clock, "compositor.ray_states", size_t(frame.base_width) * size_t(frame.base_height), 160, unsigned(P),
               unsigned(P)),
       base_(frame.base_width, frame.base_height) {}
@@ -55,7 +56,7 @@ void Compositor<P>::tick(sim::Fifo<ShadedGroup<P>>& in) {
     const int v = g.pos.j - pg.shift_j;
     for (int q = 0; q < P; ++q) {
       if (!((g.valid >> q) & 1u)) continue;
-      const int u = -1 + g.pos.g * P + q - pg.shift_i;
+      const int u = sections_[size_t(g.pos.section)].col0 + g.pos.g * P + q - pg.shift_i;
       const size_t addr = size_t(v) * size_t(frame_.base_width) + size_t(u);
       ops::RayState r = states_.read(addr);
       ++samples;
@@ -66,7 +67,7 @@ void Compositor<P>::tick(sim::Fifo<ShadedGroup<P>>& in) {
     }
   }
   ++activity.busy;
-  if (g.pos.plane_last && g.pos.plane == last_plane_) flushing_ = true;
+  if (g.pos.plane_last && g.pos.plane == last_plane_ && g.pos.section == int(sections_.size()) - 1) flushing_ = true;
   in.pop();
 }
 

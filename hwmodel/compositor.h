@@ -13,6 +13,7 @@
 #include "golden/image.h"
 #include "golden/sample_ops.h"
 #include "hwmodel/groups.h"
+#include "hwmodel/sections.h"
 #include "hwmodel/stage.h"
 #include "sim/sram.h"
 
@@ -21,7 +22,7 @@ namespace vpsim::hw {
 template <int P>  // lanes (hwmodel/groups.h); instantiated in compositor.cpp for every P of kLaneCounts
 class Compositor {
  public:
-  Compositor(const sim::Clock& clock, const FrameSetup& frame, int last_plane);
+  Compositor(const sim::Clock& clock, const FrameSetup& frame, const std::vector<Section>& sections, int last_plane);
   void tick(sim::Fifo<ShadedGroup<P>>& in);
   bool done() const { return flushed_ == size_t(frame_.base_width) * size_t(frame_.base_height); }
   const Image& base_plane() const { return base_; }
@@ -35,6 +36,7 @@ class Compositor {
   [[gnu::always_inline]] inline void update(ops::RayState& r, const ShadedGroup<P>& g, int q) const;
   const sim::Clock& clock_;
   const FrameSetup& frame_;
+  const std::vector<Section>& sections_;
   int last_plane_;
   PlaneRegisters plane_;
   sim::Sram<ops::RayState> states_;

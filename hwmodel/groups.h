@@ -25,10 +25,11 @@ inline constexpr int kLaneCounts[] = {1, 2, 4, 8, 16};  // the values of P the c
 inline constexpr int kQuantities = 12;
 enum Quantity { kValue0 = 0, kValue1 = 1, kDiffK0 = 2, kDiffK1 = 3, kColour0 = 4, kColour1 = 8 };
 
-// Where a group is: plane, beam j of the sample grid (-1 .. Nj), group g of the
-// beam (lane q holds sample-grid column i = -1 + g*P + q).
+// Where a group is: section (index in processing order, hwmodel/sections.h),
+// plane, beam j of the sample grid (-1 .. Nj), group g of the beam (lane q
+// holds sample-grid column i = section.col0 + g*P + q).
 struct GroupPos {
-  int plane = 0, j = 0, g = 0;
+  int section = 0, plane = 0, j = 0, g = 0;
   bool beam_last = false;   // last group of its beam
   bool plane_last = false;  // last group of its plane
   uint64_t ready = 0;       // first cycle the next stage may use it (stage latency)

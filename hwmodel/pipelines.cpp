@@ -23,20 +23,19 @@ bool take_stall(std::optional<sim::StallInjector>& s, Activity& a) {
 
 template <int P>
 Sequencer<P>::Sequencer(const sim::Clock& clock, const FrameSetup& frame, SliceMemory& slices, SliceLoader& loader,
-                        const std::vector<int>& plane_order, const std::vector<int>& slice_seq, int latency,
-                        uint32_t voxel_max)
-    : clock_(clock), frame_(frame), groups_(slices.groups_per_beam()), latency_(latency), slices_(slices),
-      loader_(loader), planes_(plane_order), slice_seq_(slice_seq) {
+                        const std::vector<int>& plane_order, int sections, int latency, uint32_t voxel_max)
+    : clock_(clock), frame_(frame), groups_(slices.groups_per_beam()), latency_(latency), sections_(sections),
+      slices_(slices), loader_(loader), planes_(plane_order) {
   VPSIM_CHECK_EQ(slices.pipelines(), P);
   nq_ = frame.order == ClassifyOrder::Pre ? kQuantities : 4;
   if (frame.order == ClassifyOrder::Pre) colour_of_voxel_ = ops::voxel_colour_table(frame, voxel_max);
 }
 
 template <int P>
-int Sequencer<P>::needed_seq(int plane) const {
+int Sequencer<P>::needed_entry(int section, int plane) const {
   const int t = frame_.slice_of(plane);
   int n = 1 << 30;
-  for (int d = -1; d <= 2; ++d) n = std::min(n, slice_seq_[size_t(clamp_slice(frame_, t + d))]);
+  for (int d = -1; d <= 2; ++d) n = std::min(n, loader_.entry(section, clamp_slice(frame_, t + d)));
   return n;
 }
 
@@ -48,23 +47,24 @@ void Sequencer<P>::tick(sim::Fifo<ColumnGroup<P>>& out) {
     return;
   }
   const int p = planes_[size_t(plane_index_)];
-  if (on_chip_ != plane_index_) {
+  if (on_chip_ != planes_read()) {
     // The plane's four slices; once on chip they stay until the plane is done.
     const int t = frame_.slice_of(p);
     const int ts[4] = {clamp_slice(frame_, t - 1), t, clamp_slice(frame_, t + 1), clamp_slice(frame_, t + 2)};
-    for (int s : ts)
-      if (!loader_.complete(s)) {
+    int n[4];
+    for (int s = 0; s < 4; ++s)
+      if (!loader_.complete(n[s] = loader_.entry(section_, ts[s]))) {
         ++activity.starved;  // waiting for voxels
         return;
       }
-    std::copy(ts, ts + 4, slices_of_plane_);
-    on_chip_ = plane_index_;
+    for (int s = 0; s < 4; ++s) slots_of_plane_[s] = loader_.slot_of(n[s]);
+    on_chip_ = planes_read();
   }
   const int nj = frame_.pdims[1];
   ColumnGroup<P> c;
-  c.pos = {p, j_, g_, g_ == groups_ - 1, g_ == groups_ - 1 && j_ == nj, clock_.now + uint64_t(latency_)};
-  uint16_t v[4][P];  // per slice t-1 .. t+2: lane q's voxel of column -1 + g*P + q
-  for (int s = 0; s < 4; ++s) slices_.read_group(g_, j_, slices_of_plane_[s], v[s]);
+  c.pos = {section_, p, j_, g_, g_ == groups_ - 1, g_ == groups_ - 1 && j_ == nj, clock_.now + uint64_t(latency_)};
+  uint16_t v[4][P];  // per slice t-1 .. t+2: lane q's voxel of column col0 + g*P + q
+  for (int s = 0; s < 4; ++s) slices_.read_group(g_, j_, slots_of_plane_[s], v[s]);
   for (int q = 0; q < P; ++q) {
     auto& x = c.q[size_t(q)];
     x[kValue0] = float(v[1][q]);
@@ -85,8 +85,11 @@ void Sequencer<P>::tick(sim::Fifo<ColumnGroup<P>>& out) {
   g_ = 0;
   if (++j_ <= nj) return;
   j_ = -1;
-  ++plane_index_;
-  loader_.release_before(done() ? int(slice_seq_.size()) : needed_seq(planes_[size_t(plane_index_)]));
+  if (++plane_index_ == int(planes_.size())) {
+    plane_index_ = 0;
+    ++section_;
+  }
+  loader_.release_before(done() ? 1 << 30 : needed_entry(section_, planes_[size_t(plane_index_)]));
 }
 
 // ---- InterpolateI ---------------------------------------------------------
@@ -329,14 +332,15 @@ void Shader<P>::tick(sim::Fifo<GradientGroup<P>>& in, sim::Fifo<ShadedGroup<P>>&
   o.pos.ready = clock_.now + uint64_t(latency_);
   o.value = g.value;
   o.gradient = g.gradient;
+  const Section& sec = sections_[size_t(g.pos.section)];
   const int v = g.pos.j - pg.shift_j;
   const bool beam_inside = v >= pg.v_lo && v <= pg.v_hi;
   uint64_t classified = 0;
   for (int q = 0; q < P; ++q) {
-    const int u = -1 + g.pos.g * P + q - pg.shift_i;
-    float w = 0;  // lanes outside the volume: weight 0, no colour
+    const int col = sec.col0 + g.pos.g * P + q, u = col - pg.shift_i;
+    float w = 0;  // lanes outside the volume or the section: weight 0, no colour
     arith::Rgba c;
-    if (beam_inside && u >= pg.u_lo && u <= pg.u_hi) {
+    if (beam_inside && u >= pg.u_lo && u <= pg.u_hi && col >= sec.out_lo && col < sec.out_hi) {
       o.valid |= 1u << q;
       w = ops::visibility(frame_, pg.pos_i(u), pg.pos_j(v), pg.pos_k);
       if (alpha_ && w != 0.0f) {

@@ -19,35 +19,34 @@
 
 namespace vpsim::hw {
 
-// Walks planes (in compositing order), beams -1 .. Nj and groups of the sample
-// grid; when the four slices a plane needs are on chip, reads each lane's
-// column from them: V(t), V(t+1), Dk(t), Dk(t+1) [, colours of V(t), V(t+1)].
+// Walks sections, then planes (in compositing order), beams -1 .. Nj and the
+// section's groups of the sample grid; when the four slices a plane needs are
+// on chip, reads each lane's column from them: V(t), V(t+1), Dk(t), Dk(t+1)
+// [, colours of V(t), V(t+1)].
 template <int P>
 class Sequencer {
  public:
-  Sequencer(const sim::Clock& clock, const FrameSetup& frame, SliceMemory& slices,
-            SliceLoader& loader, const std::vector<int>& plane_order, const std::vector<int>& slice_seq,
-            int latency, uint32_t voxel_max);
+  Sequencer(const sim::Clock& clock, const FrameSetup& frame, SliceMemory& slices, SliceLoader& loader,
+            const std::vector<int>& plane_order, int sections, int latency, uint32_t voxel_max);
   void tick(sim::Fifo<ColumnGroup<P>>& out);
-  bool done() const { return plane_index_ == int(planes_.size()); }
-  int planes_read() const { return plane_index_; }
+  bool done() const { return section_ == sections_; }
+  int planes_read() const { return section_ * int(planes_.size()) + plane_index_; }  // over all sections
   int quantities() const { return nq_; }
   Activity activity;
   std::optional<sim::StallInjector> stalls;
 
  private:
-  int needed_seq(int plane) const;  // smallest sequence index of the slices a plane needs
+  int needed_entry(int section, int plane) const;  // the first loader entry a plane needs
   const sim::Clock& clock_;
   const FrameSetup& frame_;
-  int groups_, latency_, nq_;
+  int groups_, latency_, nq_, sections_;
   SliceMemory& slices_;
   SliceLoader& loader_;
   std::vector<int> planes_;
-  const std::vector<int>& slice_seq_;
   std::vector<arith::Rgba> colour_of_voxel_;  // pre-classification LUT
-  int plane_index_ = 0, j_ = -1, g_ = 0;
-  int on_chip_ = -1;            // plane index whose four slices were found on chip
-  int slices_of_plane_[4] = {};  // its slices t-1 .. t+2 (clamped)
+  int section_ = 0, plane_index_ = 0, j_ = -1, g_ = 0;
+  int on_chip_ = -1;             // planes_read() whose four slices were found on chip
+  int slots_of_plane_[4] = {};   // the slots of its slices t-1 .. t+2 (clamped)
 };
 
 // Lerp in i: lane q needs column i+1, which lane q+1 holds; the last lane
@@ -128,12 +127,14 @@ class Gradient {
 };
 
 // Classification, gradient-magnitude modulation and Phong shading per lane,
-// with crop/clip visibility from the fixed-point position registers.
+// with crop/clip visibility from the fixed-point position registers. A lane
+// holds a sample if its ray meets the volume there and its column is one of
+// the section's outputs (the halo columns only served as neighbours).
 template <int P>
 class Shader {
  public:
-  Shader(const sim::Clock& clock, const FrameSetup& frame, int latency)
-      : clock_(clock), frame_(frame), latency_(latency),
+  Shader(const sim::Clock& clock, const FrameSetup& frame, const std::vector<Section>& sections, int latency)
+      : clock_(clock), frame_(frame), sections_(sections), latency_(latency),
         alpha_(ops::alpha_mode(frame.mode) && frame.order != ClassifyOrder::Preintegrated) {}
   // Flattened: the per-sample operations (golden/sample_ops.h) inline into the lane loop.
   [[gnu::flatten]] void tick(sim::Fifo<GradientGroup<P>>& in, sim::Fifo<ShadedGroup<P>>& out);
@@ -144,6 +145,7 @@ class Shader {
  private:
   const sim::Clock& clock_;
   const FrameSetup& frame_;
+  const std::vector<Section>& sections_;
   int latency_;
   bool alpha_;  // classified and shaded here (preintegration shades in the compositor)
   PlaneRegisters plane_;

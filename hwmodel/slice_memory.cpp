@@ -26,13 +26,11 @@ int burst_extent(const VoxelMapper& m, int a) {
 }
 }  // namespace
 
-SliceMemory::SliceMemory(const sim::Clock& clock, const FrameSetup& frame, int pipelines, int slots,
+SliceMemory::SliceMemory(const sim::Clock& clock, const FrameSetup& frame, int pipelines, int slots, int groups,
                          int voxel_bits)
-    : pipelines_(pipelines), lane_bits_(std::countr_zero(unsigned(pipelines))), slots_(slots) {
-  VPSIM_CHECK(pipelines > 0 && (pipelines & (pipelines - 1)) == 0);
-  groups_ = (frame.pdims[0] + 2 + pipelines - 1) / pipelines;  // columns -1 .. Ni, padded
-  beams_ = frame.pdims[1] + 2;                                  // beams -1 .. Nj
-  for (int t = 0; t < frame.pdims[2]; ++t) slot_of_.push_back(t % slots);
+    : pipelines_(pipelines), lane_bits_(std::countr_zero(unsigned(pipelines))), slots_(slots), groups_(groups),
+      beams_(frame.pdims[1] + 2) {  // beams -1 .. Nj
+  VPSIM_CHECK(pipelines > 0 && (pipelines & (pipelines - 1)) == 0 && groups > 0);
   const size_t entries = size_t(slots) * size_t(beams_) * size_t(groups_);
   // Four reads per cycle (slices t-1 .. t+2); writes: a burst's words and their
   // edge copies can land in one bank in one cycle.
@@ -52,62 +50,69 @@ void SliceMemory::register_stats(sim::Registry& registry) {
 }
 
 SliceLoader::SliceLoader(const sim::Clock& clock, const FrameSetup& frame, VoxelMemory& memory, SliceMemory& slices,
-                         std::vector<int> order, int burst_depth)
-    : clock_(clock), frame_(frame), memory_(memory), slices_(slices), order_(std::move(order)) {
-  const int nk = frame.pdims[2];
-  seq_of_.assign(size_t(nk), -1);
+                         std::vector<int> order, std::vector<Section> sections, int burst_depth)
+    : clock_(clock), frame_(frame), memory_(memory), slices_(slices), nk_(frame.pdims[2]), order_(std::move(order)),
+      sections_(std::move(sections)) {
+  VPSIM_CHECK(int(order_.size()) == nk_ && !sections_.empty() && slices.slots() <= nk_);
+  seq_of_.assign(size_t(nk_), -1);
   for (size_t n = 0; n < order_.size(); ++n) seq_of_[size_t(order_[n])] = int(n);
   // Bursts are aligned in object coordinates: object slice k shares bursts
   // with the slices of k / burst_depth.
-  auto block_of = [&](int t) { return (frame.flip_k ? nk - 1 - t : t) / burst_depth; };
+  auto block_of = [&](int t) { return (frame.flip_k ? nk_ - 1 - t : t) / burst_depth; };
   group_end_.assign(order_.size(), 0);
-  for (int n = int(order_.size()) - 1; n >= 0; --n) {
-    const bool same = n + 1 < int(order_.size()) && block_of(order_[size_t(n)]) == block_of(order_[size_t(n + 1)]);
+  for (int n = nk_ - 1; n >= 0; --n) {
+    const bool same = n + 1 < nk_ && block_of(order_[size_t(n)]) == block_of(order_[size_t(n + 1)]);
     group_end_[size_t(n)] = same ? group_end_[size_t(n + 1)] : n;
   }
-  slice_voxels_ = size_t(frame.pdims[0]) * size_t(frame.pdims[1]);
-  written_.assign(size_t(slices.slots()) * slice_voxels_, 0);
-  // Writes per slice: every voxel once, plus the copies of the edge columns and beams.
-  const int copies_i = slices.groups_per_beam() * slices.pipelines() - frame.pdims[0];  // -1 and the padding
-  remaining_.assign(size_t(nk), (frame.pdims[0] + copies_i) * (frame.pdims[1] + 2));
-  completed_at_.assign(size_t(nk), ~uint64_t(0));
+  window_ = slices.groups_per_beam() * slices.pipelines();
+  for (const Section& s : sections_) VPSIM_CHECK_EQ(s.columns(slices.pipelines()), window_);
+  slot_voxels_ = size_t(window_) * size_t(frame.pdims[1]);
+  written_.assign(size_t(slices.slots()) * slot_voxels_, 0);
+  // Writes per entry: every column of the window (real voxels and edge
+  // copies) in every beam -1 .. Nj, each exactly once.
+  remaining_.assign(size_t(entries()), window_ * (frame.pdims[1] + 2));
+  completed_at_.assign(size_t(entries()), ~uint64_t(0));
   covers_until_.assign(memory.mapper().bursts(), -1);
-  ever_issued_.assign(memory.mapper().bursts(), 0);
-  queue_.reserve(memory.mapper().bursts());  // each burst once, unless too few slots
+  issued_for_.assign(memory.mapper().bursts(), -1);
+  queue_.reserve(memory.mapper().bursts());  // each burst once per section, unless too few slots
   for (int a = 0; a < 2; ++a) burst_step_[size_t(a)] = burst_extent(memory.mapper(), frame.perm[a]);
 }
 
-bool SliceLoader::complete(int t) const { return completed_at_[size_t(t)] < clock_.now; }
-
 bool SliceLoader::done() const {
-  return allocated_ == int(order_.size()) && next_request_ == queue_.size() && pending_head_ == pending_.size();
+  return allocated_ == entries() && next_request_ == queue_.size() && pending_head_ == pending_.size();
 }
 
-// A slice gets a slot as soon as the slice that held it is no longer needed;
+// An entry gets a slot as soon as the entry that held it is no longer needed;
 // then every burst holding one of its voxels is queued, unless a request that
-// already covers this slice is queued or was issued.
+// already covers this entry is queued or was issued.
 void SliceLoader::allocate_next() {
   constexpr int kQueued = 1 << 30;
-  while (allocated_ < int(order_.size()) && allocated_ - slices_.slots() < released_ &&
-         (group_end_[size_t(allocated_)] - slices_.slots() < released_ ||  // the whole group fits
+  const int slots = slices_.slots();
+  const auto group_end = [&](int n) { return n / nk_ * nk_ + group_end_[size_t(n % nk_)]; };
+  while (allocated_ < entries() && allocated_ - slots < released_ &&
+         (group_end(allocated_) - slots < released_ ||  // the whole group fits
           allocated_ <= released_ + 3)) {  // or the current plane needs it: take what fits (re-reads)
     const int n = allocated_++;
-    const int t = order_[size_t(n)];
-    uint8_t* seen = &written_[size_t(slices_.slot_of(t)) * slice_voxels_];
-    std::fill(seen, seen + slice_voxels_, 0);
+    const int t = order_[size_t(n % nk_)];
+    const Section& sec = section_of(n);
+    uint8_t* seen = &written_[size_t(slot_of(n)) * slot_voxels_];
+    std::fill(seen, seen + slot_voxels_, 0);
     const VoxelMapper& map = memory_.mapper();
     std::array<int, 3> obj{};  // object coordinates of voxel (i, j, t): FrameSetup::object_position
-    obj[size_t(frame_.perm[2])] = frame_.flip_k ? frame_.pdims[2] - 1 - t : t;
-    // The first voxel of each burst in raster order (j, i), which is where a
-    // walk over every voxel of the slice would meet that burst first.
+    obj[size_t(frame_.perm[2])] = frame_.flip_k ? nk_ - 1 - t : t;
+    // The voxels of the section's columns; the first voxel of each burst in
+    // raster order (j, i), which is where a walk over them would meet it first.
+    const int step_i = burst_step_[0];
+    const int i_lo = std::max(0, sec.col0) / step_i * step_i;
+    const int i_hi = std::min(frame_.pdims[0] - 1, sec.col0 + window_ - 1);
     for (int j = 0; j < frame_.pdims[1]; j += burst_step_[1])
-      for (int i = 0; i < frame_.pdims[0]; i += burst_step_[0]) {
+      for (int i = i_lo; i <= i_hi; i += step_i) {
         obj[size_t(frame_.perm[1])] = j;
         obj[size_t(frame_.perm[0])] = i;
         const uint32_t b = map.burst_of(obj[0], obj[1], obj[2]);
         if (covers_until_[b] > n) continue;
         covers_until_[b] = kQueued;
-        queue_.push_back(b);
+        queue_.push_back({b, n / nk_});
       }
     progress_ = true;
   }
@@ -116,28 +121,33 @@ void SliceLoader::allocate_next() {
 void SliceLoader::issue() {
   // In order: a burst waits while its module's request FIFO is full.
   if (next_request_ == queue_.size()) return;
-  const uint32_t b = queue_[next_request_];
+  const auto [b, section] = queue_[next_request_];
   if (next_module_ < 0) next_module_ = int(memory_.mapper().location(b).module);  // once per burst
   auto& fifo = memory_.request_fifo(unsigned(next_module_));
   if (!fifo.can_push()) return;
   next_module_ = -1;
   fifo.push({uint64_t(b), b});
-  if (ever_issued_[b]) ++reread_;
-  ever_issued_[b] = 1;
-  covers_until_[b] = allocated_;  // every slice with a slot now gets its voxels
+  if (issued_for_[b] == section)
+    ++reread_;
+  else if (issued_for_[b] >= 0)
+    ++section_edge_;
+  issued_for_[b] = section;
+  covers_until_[b] = allocated_;  // every entry with a slot now gets its voxels
   ++requested_;
   ++next_request_;
   progress_ = true;
 }
 
-void SliceLoader::store(int i, int j, int t, uint16_t v) {
+void SliceLoader::store(int i, int j, int n, uint16_t v) {
   const int ni = frame_.pdims[0], nj = frame_.pdims[1];
-  // The voxel and its edge copies: columns -1 and Ni .. (padding), beams -1 and Nj.
-  const int last_column = slices_.groups_per_beam() * slices_.pipelines() - 2;
-  const int i_lo = i == 0 ? -1 : i, i_hi = i == ni - 1 ? last_column : i;
+  const Section& sec = section_of(n);
+  // The voxel and its edge copies within the window: columns -1 and Ni ..
+  // (padding), beams -1 and Nj.
+  const int win_hi = sec.col0 + window_ - 1;
+  const int i_lo = std::max(sec.col0, i == 0 ? -1 : i), i_hi = std::min(win_hi, i == ni - 1 ? win_hi : i);
   const int j_lo = j == 0 ? -1 : j, j_hi = j == nj - 1 ? nj : j;
   for (int jj = j_lo; jj <= j_hi; ++jj)
-    for (int ii = i_lo; ii <= i_hi; ++ii) pending_.push_back({ii, jj, t, v});
+    for (int ii = i_lo; ii <= i_hi; ++ii) pending_.push_back({ii - sec.col0, jj, n, v});
   peak_pending_ = std::max<uint64_t>(peak_pending_, pending_.size() - pending_head_);
 }
 
@@ -146,12 +156,12 @@ void SliceLoader::write_back() {
   unsigned used[kMaxBanks] = {};
   while (pending_head_ < pending_.size()) {
     const PendingWrite& w = pending_[pending_head_];
-    unsigned& n = used[slices_.bank_of(w.i)];
+    unsigned& n = used[slices_.bank_of(w.l)];
     if (n == SliceMemory::kWritePorts) break;
     ++n;
-    slices_.write(w.i, w.j, w.t, w.v);
+    slices_.write(w.l, w.j, slot_of(w.n), w.v);
     ++writes_;
-    if (--remaining_[size_t(w.t)] == 0) completed_at_[size_t(w.t)] = clock_.now;
+    if (--remaining_[size_t(w.n)] == 0) completed_at_[size_t(w.n)] = clock_.now;
     ++pending_head_;
     progress_ = true;
   }
@@ -163,21 +173,24 @@ void SliceLoader::write_back() {
 
 void SliceLoader::accept(const BurstResponse& r) {
   const BurstVoxels bv = memory_.mapper().voxels_of(r.burst);
-  const int ni = frame_.pdims[0];
+  const int lo = allocated_ - slices_.slots();  // entries [lo, allocated_) hold slots
   for (unsigned w = 0; w < kBurstWords; ++w) {
     if (!((bv.valid >> w) & 1u)) continue;
     const std::array<int, 3> obj{bv.at[w].x, bv.at[w].y, bv.at[w].z};
     const int i = obj[size_t(frame_.perm[0])], j = obj[size_t(frame_.perm[1])], k = obj[size_t(frame_.perm[2])];
-    const int t = frame_.flip_k ? frame_.pdims[2] - 1 - k : k;
-    const int n = seq_of_[size_t(t)];
-    if (n >= allocated_ || n < allocated_ - slices_.slots()) continue;  // no slot: read again later
-    uint8_t& seen = written_[size_t(slices_.slot_of(t)) * slice_voxels_ + size_t(j) * size_t(ni) + size_t(i)];
+    const int t = frame_.flip_k ? nk_ - 1 - k : k;
+    // The one entry of slice t holding a slot, if any (slots <= Nk).
+    int n = seq_of_[size_t(t)];
+    if (n < lo) n += (lo - n + nk_ - 1) / nk_ * nk_;
+    if (n >= allocated_) continue;  // no slot: read again later
+    const int l = i - section_of(n).col0;
+    if (l < 0 || l >= window_) continue;  // another section's column
+    uint8_t& seen = written_[size_t(slot_of(n)) * slot_voxels_ + size_t(j) * size_t(window_) + size_t(l)];
     if (seen) continue;
     seen = 1;
-    store(i, j, t, r.words[w]);
+    store(i, j, n, r.words[w]);
   }
 }
-
 void SliceLoader::tick() {
   write_back();
   // A response is taken only while the write buffer has room for its voxels.
@@ -194,6 +207,8 @@ void SliceLoader::register_stats(sim::Registry& registry) {
   auto& s = registry.stats();
   s.add_counter("loader.bursts_requested", "bursts", "burst reads issued to the voxel memory", &requested_);
   s.add_counter("loader.bursts_reread", "bursts", "bursts read more than once (their voxels had no slot)", &reread_);
+  s.add_counter("loader.bursts_section_edge", "bursts",
+                "bursts read again for the next section (they hold voxels of both)", &section_edge_);
   s.add_counter("loader.write_buffer_peak", "writes", "most voxel writes waiting in the de-skew buffer",
                 &peak_pending_);
   s.add_counter("loader.slice_writes", "voxels", "voxel writes into the slice memories, edge copies included",

@@ -13,48 +13,10 @@
 #include "hwmodel/chip.h"
 #include "hwmodel/config_error.h"
 #include "hwmodel/voxel_memory/voxel_mapper.h"
+#include "tests/hw_check.h"
 
 namespace vpsim {
 namespace {
-
-// "bit-exact", or the first differing pixel with both values.
-std::string diff(const Image& a, const Image& b) {
-  if (a.width != b.width || a.height != b.height) return "sizes differ";
-  for (int y = 0; y < a.height; ++y)
-    for (int x = 0; x < a.width; ++x)
-      if (std::memcmp(&a.at(x, y), &b.at(x, y), sizeof(arith::Rgba)) != 0) {
-        std::ostringstream s;
-        const auto &p = a.at(x, y), &q = b.at(x, y);
-        s << "pixel (" << x << ", " << y << "): hw " << p.r << " " << p.g << " " << p.b << " " << p.a << " golden "
-          << q.r << " " << q.g << " " << q.b << " " << q.a;
-        return s.str();
-      }
-  return "bit-exact";
-}
-
-struct Case {
-  std::string volume;
-  std::vector<std::string> scene;
-  hw::HwConfig hw;
-};
-
-hw::ChipResult check(const Case& c) {
-  const Volume vol = load_volume(c.volume);
-  const Scene scene = default_scene(c.scene);
-  const FrameSetup frame = make_frame(scene, vol);
-  const GoldenResult golden = render_golden(frame, vol, 1);
-  hw::ChipResult r = hw::simulate(c.hw, frame, vol);
-  EXPECT_EQ(diff(r.base_plane, golden.base_plane), "bit-exact") << c.volume;
-  EXPECT_EQ(r.samples, golden.stats.samples);
-  return r;
-}
-
-hw::HwConfig ideal(int pipelines = 4) {
-  hw::HwConfig h;
-  h.pipelines = pipelines;
-  h.memory.ideal = true;
-  return h;
-}
 
 TEST(HwModel, AxisViewIdealMemory) {
   check({"builtin:noise?dims=12x10x9&bits=12", {"view.direction=[0.0,0.0,-1.0]", "view.width=64", "view.height=64"},
@@ -188,13 +150,6 @@ TEST(HwModel, BadConfigurationsAreErrors) {
 
 namespace vpsim {
 namespace {
-
-double stat(const hw::ChipResult& r, const std::string& name) {
-  for (const auto& e : r.stats)
-    if (e.name == name) return e.value;
-  ADD_FAILURE() << "no stat " << name;
-  return 0;
-}
 
 // docs/hwmodel.md: with ideal memory the gradient stage is the bottleneck: per
 // plane it takes the (Nj+2)·G groups the sequencer issues, one more cycle for

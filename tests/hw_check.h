@@ -1,0 +1,66 @@
+// Helpers of the hardware-model tests: run the chip and the golden on one
+// case and compare the base planes bit for bit.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "golden/frame.h"
+#include "golden/raycaster.h"
+#include "golden/scene.h"
+#include "golden/volume.h"
+#include "hwmodel/chip.h"
+
+namespace vpsim {
+
+// "bit-exact", or the first differing pixel with both values.
+inline std::string diff(const Image& a, const Image& b) {
+  if (a.width != b.width || a.height != b.height) return "sizes differ";
+  for (int y = 0; y < a.height; ++y)
+    for (int x = 0; x < a.width; ++x)
+      if (std::memcmp(&a.at(x, y), &b.at(x, y), sizeof(arith::Rgba)) != 0) {
+        std::ostringstream s;
+        const auto &p = a.at(x, y), &q = b.at(x, y);
+        s << "pixel (" << x << ", " << y << "): hw " << p.r << " " << p.g << " " << p.b << " " << p.a << " golden "
+          << q.r << " " << q.g << " " << q.b << " " << q.a;
+        return s.str();
+      }
+  return "bit-exact";
+}
+
+struct Case {
+  std::string volume;
+  std::vector<std::string> scene;
+  hw::HwConfig hw;
+};
+
+inline hw::ChipResult check(const Case& c) {
+  const Volume vol = load_volume(c.volume);
+  const Scene scene = default_scene(c.scene);
+  const FrameSetup frame = make_frame(scene, vol);
+  const GoldenResult golden = render_golden(frame, vol, 1);
+  hw::ChipResult r = hw::simulate(c.hw, frame, vol);
+  EXPECT_EQ(diff(r.base_plane, golden.base_plane), "bit-exact") << c.volume;
+  EXPECT_EQ(r.samples, golden.stats.samples);
+  return r;
+}
+
+inline hw::HwConfig ideal(int pipelines = 4) {
+  hw::HwConfig h;
+  h.pipelines = pipelines;
+  h.memory.ideal = true;
+  return h;
+}
+
+inline double stat(const hw::ChipResult& r, const std::string& name) {
+  for (const auto& e : r.stats)
+    if (e.name == name) return e.value;
+  ADD_FAILURE() << "no stat " << name;
+  return 0;
+}
+
+}  // namespace vpsim
