@@ -26,6 +26,9 @@ void HwConfig::validate() const {
   if (section_width < 0 || section_width > 1 << 16)
     throw ConfigError("section_width", "must be 0 (no sectioning) or 1 .. 65536 columns, got " +
                                            std::to_string(section_width));
+  if (section_memory_bits < 1 || section_memory_bits > 4096)
+    throw ConfigError("section_memory_bits", "must be 1 .. 4096 bits per cycle, got " +
+                                                 std::to_string(section_memory_bits));
   if (link_fifo_depth < 2)
     throw ConfigError("link_fifo_depth", "one group per cycle needs >= 2, got " + std::to_string(link_fifo_depth));
   for (auto [key, v] : {std::pair{"interpolation_latency", interpolation_latency},
@@ -91,7 +94,7 @@ ChipResult run(const HwConfig& config, const FrameSetup& frame, const Volume& vo
   InterpolateJK<P> interp_jk(clock, frame, groups, sequencer.quantities(), config.interpolation_latency);
   Gradient<P> gradient(clock, frame, groups, config.gradient_latency);
   Shader<P> shader(clock, frame, sections, config.shading_latency);
-  Compositor<P> compositor(clock, frame, sections, planes.back());
+  Compositor<P> compositor(clock, frame, sections, planes.back(), CompositorConfig{config.section_memory_bits});
 
   // Each link holds the producing stage's pipeline registers (its latency)
   // plus link_fifo_depth groups of slack.
@@ -137,6 +140,17 @@ ChipResult run(const HwConfig& config, const FrameSetup& frame, const Volume& vo
   stats.add_counter("shading.lut_reads", "lookups", "classification table reads", &shader.lut_reads);
   stats.add_counter("compositing.composites", "samples", "samples composited into ray states",
                     &compositor.composites);
+  stats.add_counter("compositing.transition_cycles", "cycles",
+                    "cycles moving rays that leave a plane's window (finish, to and from the section memory)",
+                    &compositor.transition_cycles);
+  stats.add_counter("compositing.pixels_written", "pixels", "finished rays written to the base-plane memory",
+                    &compositor.pixels_written);
+  stats.add_counter("section_memory.writes", "ray states", "ray states written at a section's far edge",
+                    &compositor.spilled);
+  stats.add_counter("section_memory.reads", "ray states", "ray states read back by the next section",
+                    &compositor.filled);
+  stats.add_counter("section_memory.peak_states", "ray states", "most ray states held in the section memory",
+                    &compositor.section_memory_peak);
   registry.add_unit("sequencer", [&] { return std::string(sequencer.done() ? "done" : "running"); });
   registry.add_unit("loader", [&] { return std::string(loader.done() ? "done" : "loading"); });
 

@@ -1,14 +1,108 @@
 #include "hwmodel/compositor.h"
 
+#include <algorithm>
+
+#include "golden/errors.h"
+
 namespace vpsim::hw {
+namespace {
+constexpr int kStateBits = 160;  // ops::RayState: RGBA, extreme, local, previous (32 bits each) and flags
+}
 
 template <int P>
 Compositor<P>::Compositor(const sim::Clock& clock, const FrameSetup& frame, const std::vector<Section>& sections,
-                          int last_plane)
-    : clock_(clock), frame_(frame), sections_(sections), last_plane_(last_plane),
-      states_(clock, "compositor.ray_states", size_t(frame.base_width) * size_t(frame.base_height), 160, unsigned(P),
-              unsigned(P)),
-      base_(frame.base_width, frame.base_height) {}
+                          int last_plane, const CompositorConfig& config)
+    : clock_(clock), frame_(frame), sections_(sections), last_plane_(last_plane), config_(config),
+      states_(clock, "compositor.ray_states",
+              [&] {  // Cw x Ch entries
+                int widest = 1;
+                for (const Section& s : sections) {
+                  const int lo = std::max(s.out_lo, 0), hi = std::min(s.out_hi, frame.pdims[0]);
+                  widest = std::max(widest, hi - lo);
+                }
+                cw_ = widest + 1;
+                ch_ = frame.pdims[1] + 1;
+                return size_t(cw_) * size_t(ch_);
+              }(),
+              kStateBits, unsigned(P), unsigned(P)),
+      tags_(states_.entries(), 0),
+      base_(frame.base_width, frame.base_height) {
+  VPSIM_CHECK(config.section_memory_bits > 0);
+  std::fill(base_.pixels.begin(), base_.pixels.end(), ops::finish_ray(frame, ops::RayState{}));
+}
+
+// The rays of plane `plane` in section `section`: the section's output columns
+// inside the volume, all beams 0 .. Nj-1, as base-plane coordinates.
+template <int P>
+typename Compositor<P>::Window Compositor<P>::window_of(int section, int plane) const {
+  const Section& s = sections_[size_t(section)];
+  const PlaneGeometry g = plane_geometry(frame_, plane);
+  const int c0 = std::max(s.out_lo, 0), c1 = std::min(s.out_hi, frame_.pdims[0]) - 1;
+  return {c0 - g.shift_i, c1 - g.shift_i, -g.shift_j, frame_.pdims[1] - 1 - g.shift_j};
+}
+
+// The moves from window `from` to `to` (none: the section ends), in the order
+// beams then columns. A ray leaving only in i moves on to the next section,
+// unless this is the last; one leaving otherwise is finished. Entering rays
+// the previous section spilled come back in the order it spilled them.
+template <int P>
+void Compositor<P>::plan_transition(const Window& from, const Window* to, bool last_section) {
+  ops_.clear();
+  next_op_ = 0;
+  for (int v = from.v0; v <= from.v1; ++v)
+    for (int u = from.u0; u <= from.u1; ++u) {
+      if (to && to->has(u, v)) continue;
+      const bool onward = to && !last_section && v >= to->v0 && v <= to->v1;
+      ops_.push_back({onward ? Move::Spill : Move::Finish, u, v});
+    }
+  if (!to || section_ == 0) return;
+  for (int v = std::max(to->v0, from.v0); v <= std::min(to->v1, from.v1); ++v)
+    for (int u = to->u0; u <= to->u1; ++u)
+      if (u < from.u0 || u > from.u1) ops_.push_back({Move::Fill, u, v});
+}
+
+template <int P>
+bool Compositor<P>::run_ops() {
+  port_bits_ = std::min<int64_t>(port_bits_ + config_.section_memory_bits, kStateBits + config_.section_memory_bits);
+  for (int n = 0; n < P && next_op_ < ops_.size(); ++n) {
+    const Op& op = ops_[next_op_];
+    if (op.move != Move::Finish) {
+      if (port_bits_ < kStateBits) break;  // the section memory's port is busy
+      port_bits_ -= kStateBits;
+    }
+    const size_t s = slot(op.u, op.v);
+    const uint64_t t = tag(op.u, op.v);
+    VPSIM_CHECK(tags_[s] == 0 || tags_[s] == t);
+    if (op.move == Move::Fill) {
+      VPSIM_CHECK(tags_[s] == 0 && section_head_ < section_memory_.size());
+      states_.write(s, section_memory_[section_head_++]);
+      tags_[s] = t;
+      ++filled;
+    } else {
+      const ops::RayState r = tags_[s] ? states_.read(s) : ops::RayState{};
+      if (tags_[s]) states_.write(s, ops::RayState{});
+      tags_[s] = 0;
+      if (op.move == Move::Spill) {
+        section_memory_.push_back(r);
+        section_memory_peak = std::max<uint64_t>(section_memory_peak, section_memory_.size() - section_head_);
+        ++spilled;
+      } else if (op.u >= 0 && op.u < base_.width && op.v >= 0 && op.v < base_.height) {
+        base_.pixels[size_t(op.v) * size_t(base_.width) + size_t(op.u)] = ops::finish_ray(frame_, r);
+        ++pixels_written;
+      } else {
+        VPSIM_CHECK(!r.has_previous);  // a ray off the base plane never had a sample
+      }
+    }
+    ++next_op_;
+  }
+  if (next_op_ < ops_.size()) return false;
+  port_bits_ = 0;
+  if (section_head_ == section_memory_.size()) {  // all read back: reuse the storage
+    section_memory_.clear();
+    section_head_ = 0;
+  }
+  return true;
+}
 
 // The golden's per-sample steps (golden/raycaster.cpp render_band), on the
 // operands that arrived through the pipeline.
@@ -35,11 +129,14 @@ inline void Compositor<P>::update(ops::RayState& r, const ShadedGroup<P>& g, int
 
 template <int P>
 void Compositor<P>::tick(sim::Fifo<ShadedGroup<P>>& in) {
-  if (flushing_) {  // finished rays into the base-plane memory
-    const size_t total = size_t(frame_.base_width) * size_t(frame_.base_height);
-    for (int q = 0; q < P && flushed_ < total; ++q, ++flushed_)
-      base_.pixels[flushed_] = ops::finish_ray(frame_, states_.read(flushed_));
+  if (finished_) return;
+  if (next_op_ < ops_.size()) {  // moving rays between planes
+    ++transition_cycles;
     ++activity.busy;
+    if (run_ops() && finishing_) {
+      VPSIM_CHECK(section_head_ == section_memory_.size());  // every spilled ray was read back
+      finished_ = true;
+    }
     return;
   }
   if (stalls && stalls->stall()) {
@@ -51,23 +148,48 @@ void Compositor<P>::tick(sim::Fifo<ShadedGroup<P>>& in) {
     return;
   }
   const ShadedGroup<P>& g = in.front();
+  if (g.pos.section != section_ || g.pos.plane != plane_) {  // a new plane: move the rays that leave
+    const Window to = window_of(g.pos.section, g.pos.plane);
+    // A new section starts empty: the last one ended by finishing its rays.
+    if (g.pos.section == section_) plan_transition(window_, &to, section_ + 1 == int(sections_.size()));
+    section_ = g.pos.section;
+    plane_ = g.pos.plane;
+    window_ = to;
+    if (next_op_ < ops_.size()) {
+      ++transition_cycles;
+      ++activity.busy;
+      run_ops();
+      return;
+    }
+  }
   if (g.valid) {
-    const PlaneGeometry& pg = plane_.of(frame_, g.pos.plane);
+    const PlaneGeometry& pg = registers_.of(frame_, g.pos.plane);
     const int v = g.pos.j - pg.shift_j;
+    const int col0 = sections_[size_t(g.pos.section)].col0 + g.pos.g * P;
     for (int q = 0; q < P; ++q) {
       if (!((g.valid >> q) & 1u)) continue;
-      const int u = sections_[size_t(g.pos.section)].col0 + g.pos.g * P + q - pg.shift_i;
-      const size_t addr = size_t(v) * size_t(frame_.base_width) + size_t(u);
-      ops::RayState r = states_.read(addr);
+      const int u = col0 + q - pg.shift_i;
+      const size_t s = slot(u, v);
+      const uint64_t t = tag(u, v);
+      if (tags_[s] != t) {  // the ray's first sample in this section: its entry is free
+        VPSIM_CHECK(tags_[s] == 0 && window_.has(u, v));
+        tags_[s] = t;
+      }
+      ops::RayState r = states_.read(s);
       ++samples;
       if (r.done) continue;
       update(r, g, q);
-      states_.write(addr, r);
+      states_.write(s, r);
       ++composites;
     }
   }
   ++activity.busy;
-  if (g.pos.plane_last && g.pos.plane == last_plane_ && g.pos.section == int(sections_.size()) - 1) flushing_ = true;
+  if (g.pos.plane_last && g.pos.plane == last_plane_) {  // the section's last plane: finish its rays
+    plan_transition(window_, nullptr, true);
+    finishing_ = g.pos.section + 1 == int(sections_.size());
+    section_ = -1;
+    if (finishing_ && ops_.empty()) finished_ = true;
+  }
   in.pop();
 }
 

@@ -1,14 +1,25 @@
-// Compositing: the ray states of the base plane in an SRAM (the compositing
-// buffer), read, updated with the sample by the golden's steps, and written
-// back; after the last plane, every ray is finished into the base-plane
-// memory, P pixels per cycle.
+// Compositing: the ray states of the rays the current section's plane
+// touches, in an SRAM (the compositing buffer); each sample is composited into
+// its ray's state by the golden's steps.
 //
-// v1 holds the state of every base-plane ray (Wu x Wv entries); the
-// slice-sized buffer addressed modulo the footprint, with rays flushed as the
-// footprint moves past them, is the next refinement.
+// The buffer is toroidal: ray (u, v) lives in entry (u mod Cw, v mod Ch) with
+// Cw = the section's output columns + 1 and Ch = Nj + 1, so the rays of two
+// consecutive planes (shifted by at most one column and beam) never collide.
+// Between planes the compositor moves the rays that leave the plane's window
+// (a transition, P entries per cycle):
+//   - a ray leaving through the section's far edge goes to the section memory
+//     (off chip, a FIFO in plane order) and is read back, in the same order,
+//     when the next section's window reaches it;
+//   - any other ray leaving (out of the volume, or after the section's last
+//     plane) is finished into the base-plane memory.
+// Rays entering the window otherwise start from the initial state, which is
+// what every entry holds once its ray has left. The base-plane memory starts
+// cleared to the finished initial state (the host clears it, as it would a
+// frame buffer), so rays that never meet the volume need no write.
 #pragma once
 
 #include <optional>
+#include <vector>
 
 #include "golden/image.h"
 #include "golden/sample_ops.h"
@@ -19,30 +30,70 @@
 
 namespace vpsim::hw {
 
+struct CompositorConfig {
+  int section_memory_bits = 64;  // off-chip section memory transfer, bits per cycle
+};
+
 template <int P>  // lanes (hwmodel/groups.h); instantiated in compositor.cpp for every P of kLaneCounts
 class Compositor {
  public:
-  Compositor(const sim::Clock& clock, const FrameSetup& frame, const std::vector<Section>& sections, int last_plane);
+  // `last_plane`: the plane each section ends with (processing order).
+  Compositor(const sim::Clock& clock, const FrameSetup& frame, const std::vector<Section>& sections, int last_plane,
+             const CompositorConfig& config);
   void tick(sim::Fifo<ShadedGroup<P>>& in);
-  bool done() const { return flushed_ == size_t(frame_.base_width) * size_t(frame_.base_height); }
+  bool done() const { return finished_; }
   const Image& base_plane() const { return base_; }
   sim::Sram<ops::RayState>& states() { return states_; }
   Activity activity;
   uint64_t composites = 0, samples = 0;
+  uint64_t transition_cycles = 0;   // cycles spent moving rays between planes and sections
+  uint64_t spilled = 0, filled = 0;  // ray states to and from the section memory
+  uint64_t pixels_written = 0;       // finished rays into the base-plane memory
+  uint64_t section_memory_peak = 0;  // most states held in the section memory
   std::optional<sim::StallInjector> stalls;
 
  private:
+  struct Window {  // the rays of one plane of one section: u in [u0, u1], v in [v0, v1]
+    int u0 = 0, u1 = -1, v0 = 0, v1 = -1;
+    bool has(int u, int v) const { return u >= u0 && u <= u1 && v >= v0 && v <= v1; }
+  };
+  enum class Move : uint8_t { Finish, Spill, Fill };
+  struct Op {
+    Move move;
+    int u, v;
+  };
+  Window window_of(int section, int plane) const;
+  void plan_transition(const Window& from, const Window* to, bool last_section);
+  bool run_ops();  // one cycle of the pending moves; true when none are left
+  size_t slot(int u, int v) const {
+    const int a = u % cw_, b = v % ch_;
+    return size_t(b < 0 ? b + ch_ : b) * size_t(cw_) + size_t(a < 0 ? a + cw_ : a);
+  }
+  static uint64_t tag(int u, int v) { return uint64_t(uint32_t(u + (1 << 30))) << 32 | uint32_t(v + (1 << 30)); }
   // Inlined, so the ray state stays in registers from the SRAM read to the write.
   [[gnu::always_inline]] inline void update(ops::RayState& r, const ShadedGroup<P>& g, int q) const;
+
   const sim::Clock& clock_;
   const FrameSetup& frame_;
   const std::vector<Section>& sections_;
   int last_plane_;
-  PlaneRegisters plane_;
+  CompositorConfig config_;
+  int cw_ = 1, ch_ = 1;
+  PlaneRegisters registers_;
   sim::Sram<ops::RayState> states_;
+  // Which ray each entry holds, 0: none (its state is the initial one).
+  // Hardware keeps one valid bit per entry; the ray's id is the model's
+  // check that the addressing never lets two rays share an entry.
+  std::vector<uint64_t> tags_;
+  std::vector<ops::RayState> section_memory_;  // off chip: a FIFO
+  size_t section_head_ = 0;
   Image base_;
-  bool flushing_ = false;
-  size_t flushed_ = 0;
+  std::vector<Op> ops_;
+  size_t next_op_ = 0;
+  int64_t port_bits_ = 0;  // section-memory transfer budget carried between cycles
+  int section_ = -1, plane_ = -1;  // the window the buffer holds
+  Window window_;
+  bool finishing_ = false, finished_ = false;
 };
 
 }  // namespace vpsim::hw

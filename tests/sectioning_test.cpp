@@ -152,3 +152,31 @@ TEST(Sectioning, BadWidthIsAConfigError) {
 
 }  // namespace
 }  // namespace vpsim
+
+namespace vpsim {
+namespace {
+
+// The compositing buffer holds one section's rays: (W+1) x (Nj+1) states of
+// 160 bits; the rays crossing a section edge go through the section memory
+// and all come back; a slower section memory costs cycles, never bits.
+TEST(Sectioning, RaysCrossSectionEdgesThroughTheSectionMemory) {
+  const std::string spec = "builtin:marschner-lobb?dims=40x21x17&bits=12";
+  const Volume vol = load_volume(spec);
+  const FrameSetup f = make_frame(default_scene({kViews[0]}), vol);
+  hw::HwConfig h;
+  const hw::ChipResult full = check({spec, {kViews[0]}, h});
+  EXPECT_EQ(stat(full, "compositor.ray_states.storage_bits"), double((f.pdims[0] + 1) * (f.pdims[1] + 1) * 160));
+  EXPECT_EQ(stat(full, "section_memory.writes"), 0);
+  h.section_width = 10;
+  const hw::ChipResult cut = check({spec, {kViews[0]}, h});
+  EXPECT_EQ(stat(cut, "compositor.ray_states.storage_bits"), double(11 * (f.pdims[1] + 1) * 160));
+  EXPECT_GT(stat(cut, "section_memory.writes"), 0);
+  EXPECT_EQ(stat(cut, "section_memory.writes"), stat(cut, "section_memory.reads"));
+  h.section_memory_bits = 8;
+  const hw::ChipResult slow = check({spec, {kViews[0]}, h});
+  EXPECT_GT(slow.cycles, cut.cycles);
+  EXPECT_GT(stat(slow, "compositing.transition_cycles"), stat(cut, "compositing.transition_cycles"));
+}
+
+}  // namespace
+}  // namespace vpsim
