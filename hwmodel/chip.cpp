@@ -94,7 +94,8 @@ ChipResult run(const HwConfig& config, const FrameSetup& frame, const Volume& vo
   InterpolateJK<P> interp_jk(clock, frame, groups, sequencer.quantities(), config.interpolation_latency);
   Gradient<P> gradient(clock, frame, groups, config.gradient_latency);
   Shader<P> shader(clock, frame, sections, config.shading_latency);
-  Compositor<P> compositor(clock, frame, sections, planes.back(), CompositorConfig{config.section_memory_bits});
+  Compositor<P> compositor(clock, frame, sections, planes,
+                           CompositorConfig{config.section_memory_bits, config.section_memory_states});
 
   // Each link holds the producing stage's pipeline registers (its latency)
   // plus link_fifo_depth groups of slack.
@@ -151,6 +152,9 @@ ChipResult run(const HwConfig& config, const FrameSetup& frame, const Volume& vo
                     &compositor.filled);
   stats.add_counter("section_memory.peak_states", "ray states", "most ray states held in the section memory",
                     &compositor.section_memory_peak);
+  stats.add_counter("section_memory.needed_states", "ray states",
+                    "what the frame needs the section memory to hold (from the geometry)",
+                    &compositor.section_memory_needed);
   registry.add_unit("sequencer", [&] { return std::string(sequencer.done() ? "done" : "running"); });
   registry.add_unit("loader", [&] { return std::string(loader.done() ? "done" : "loading"); });
 

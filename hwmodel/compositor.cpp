@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "golden/errors.h"
+#include "hwmodel/config_error.h"
 
 namespace vpsim::hw {
 namespace {
@@ -11,8 +12,8 @@ constexpr int kStateBits = 160;  // ops::RayState: RGBA, extreme, local, previou
 
 template <int P>
 Compositor<P>::Compositor(const sim::Clock& clock, const FrameSetup& frame, const std::vector<Section>& sections,
-                          int last_plane, const CompositorConfig& config)
-    : clock_(clock), frame_(frame), sections_(sections), last_plane_(last_plane), config_(config),
+                          const std::vector<int>& planes, const CompositorConfig& config)
+    : clock_(clock), frame_(frame), sections_(sections), last_plane_(planes.back()), config_(config),
       states_(clock, "compositor.ray_states",
               [&] {  // Cw x Ch entries
                 int widest = 1;
@@ -29,6 +30,27 @@ Compositor<P>::Compositor(const sim::Clock& clock, const FrameSetup& frame, cons
       base_(frame.base_width, frame.base_height) {
   VPSIM_CHECK(config.section_memory_bits > 0);
   std::fill(base_.pixels.begin(), base_.pixels.end(), ops::finish_ray(frame, ops::RayState{}));
+  // What the section memory must hold: at every plane transition a section
+  // writes the rays leaving through its far edge and reads those the previous
+  // one wrote there (the same counts plan_transition produces).
+  const auto outside = [](const Window& a, const Window& b) {  // columns of a not in b
+    return int64_t(std::max(0, std::min(a.u1, b.u0 - 1) - a.u0 + 1) + std::max(0, a.u1 - std::max(a.u0, b.u1 + 1) + 1));
+  };
+  int64_t held = 0, peak = 0;
+  for (int s = 0; s < int(sections.size()); ++s)
+    for (size_t n = 1; n < planes.size(); ++n) {
+      const Window a = window_of(s, planes[n - 1]), b = window_of(s, planes[n]);
+      const int64_t rows = std::max(0, std::min(a.v1, b.v1) - std::max(a.v0, b.v0) + 1);
+      if (s + 1 < int(sections.size())) peak = std::max(peak, held += rows * outside(a, b));
+      if (s > 0) held -= rows * outside(b, a);
+    }
+  VPSIM_CHECK_EQ(held, 0);
+  section_memory_needed = uint64_t(peak);
+  if (config.section_memory_states && config.section_memory_states < section_memory_needed)
+    throw ConfigError("section_memory_states",
+                      "the section memory holds " + std::to_string(config.section_memory_states) +
+                          " ray states; this frame needs " + std::to_string(section_memory_needed) +
+                          " (" + std::to_string(section_memory_needed * kStateBits / 8) + " bytes)");
 }
 
 // The rays of plane `plane` in section `section`: the section's output columns
@@ -49,16 +71,20 @@ template <int P>
 void Compositor<P>::plan_transition(const Window& from, const Window* to, bool last_section) {
   ops_.clear();
   next_op_ = 0;
-  for (int v = from.v0; v <= from.v1; ++v)
-    for (int u = from.u0; u <= from.u1; ++u) {
-      if (to && to->has(u, v)) continue;
-      const bool onward = to && !last_section && v >= to->v0 && v <= to->v1;
-      ops_.push_back({onward ? Move::Spill : Move::Finish, u, v});
+  const auto leave = [&](int u, int v, bool onward) { ops_.push_back({onward ? Move::Spill : Move::Finish, u, v}); };
+  for (int v = from.v0; v <= from.v1; ++v) {
+    if (!to || v < to->v0 || v > to->v1) {  // the whole row leaves
+      for (int u = from.u0; u <= from.u1; ++u) leave(u, v, false);
+      continue;
     }
+    for (int u = from.u0; u <= std::min(from.u1, to->u0 - 1); ++u) leave(u, v, !last_section);
+    for (int u = std::max(from.u0, to->u1 + 1); u <= from.u1; ++u) leave(u, v, !last_section);
+  }
   if (!to || section_ == 0) return;
-  for (int v = std::max(to->v0, from.v0); v <= std::min(to->v1, from.v1); ++v)
-    for (int u = to->u0; u <= to->u1; ++u)
-      if (u < from.u0 || u > from.u1) ops_.push_back({Move::Fill, u, v});
+  for (int v = std::max(to->v0, from.v0); v <= std::min(to->v1, from.v1); ++v) {
+    for (int u = to->u0; u <= std::min(to->u1, from.u0 - 1); ++u) ops_.push_back({Move::Fill, u, v});
+    for (int u = std::max(to->u0, from.u1 + 1); u <= to->u1; ++u) ops_.push_back({Move::Fill, u, v});
+  }
 }
 
 template <int P>
@@ -85,6 +111,7 @@ bool Compositor<P>::run_ops() {
       if (op.move == Move::Spill) {
         section_memory_.push_back(r);
         section_memory_peak = std::max<uint64_t>(section_memory_peak, section_memory_.size() - section_head_);
+        VPSIM_CHECK(section_memory_peak <= section_memory_needed);
         ++spilled;
       } else if (op.u >= 0 && op.u < base_.width && op.v >= 0 && op.v < base_.height) {
         base_.pixels[size_t(op.v) * size_t(base_.width) + size_t(op.u)] = ops::finish_ray(frame_, r);

@@ -31,15 +31,17 @@
 namespace vpsim::hw {
 
 struct CompositorConfig {
-  int section_memory_bits = 64;  // off-chip section memory transfer, bits per cycle
+  int section_memory_bits = 64;        // off-chip section memory transfer, bits per cycle
+  uint64_t section_memory_states = 0;  // its capacity in ray states; 0 = as many as the frame needs
 };
 
 template <int P>  // lanes (hwmodel/groups.h); instantiated in compositor.cpp for every P of kLaneCounts
 class Compositor {
  public:
-  // `last_plane`: the plane each section ends with (processing order).
-  Compositor(const sim::Clock& clock, const FrameSetup& frame, const std::vector<Section>& sections, int last_plane,
-             const CompositorConfig& config);
+  // `planes`: the planes of every section in processing order. Throws
+  // ConfigError if the section memory cannot hold what the frame needs.
+  Compositor(const sim::Clock& clock, const FrameSetup& frame, const std::vector<Section>& sections,
+             const std::vector<int>& planes, const CompositorConfig& config);
   void tick(sim::Fifo<ShadedGroup<P>>& in);
   bool done() const { return finished_; }
   const Image& base_plane() const { return base_; }
@@ -50,6 +52,7 @@ class Compositor {
   uint64_t spilled = 0, filled = 0;  // ray states to and from the section memory
   uint64_t pixels_written = 0;       // finished rays into the base-plane memory
   uint64_t section_memory_peak = 0;  // most states held in the section memory
+  uint64_t section_memory_needed = 0;  // the same, from the geometry before the run
   std::optional<sim::StallInjector> stalls;
 
  private:

@@ -65,6 +65,7 @@ std::vector<Key> keys_of(HwConfig& c) {
       integer("slice_slots", c.slice_slots),
       integer("section_width", c.section_width),
       integer("section_memory_bits", c.section_memory_bits),
+      integer("section_memory_states", c.section_memory_states),
       integer("link_fifo_depth", c.link_fifo_depth),
       integer("interpolation_latency", c.interpolation_latency),
       integer("gradient_latency", c.gradient_latency),

@@ -14,6 +14,7 @@ struct HwConfig {
   int slice_slots = 0;           // voxel slices held on chip; 0 = the minimum the layout needs
   int section_width = 0;         // output columns per section (docs/hwmodel.md "Sectioning"); 0 = none [?]
   int section_memory_bits = 64;  // off-chip section memory: bits moved per cycle [?]
+  uint64_t section_memory_states = 0;  // its capacity in ray states; 0 = what the frame needs [?]
   int link_fifo_depth = 4;       // groups between consecutive stages
   // Pipeline depth of each stage, cycles (what enters in cycle t leaves in t + latency) [?]
   int interpolation_latency = 2, gradient_latency = 2, shading_latency = 4, compositing_latency = 2;

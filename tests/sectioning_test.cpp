@@ -8,6 +8,7 @@
 
 #include "golden/builtin.h"
 #include "golden/errors.h"
+#include "hwmodel/config_error.h"
 #include "hwmodel/sections.h"
 #include "hwmodel/voxel_memory/voxel_mapper.h"
 #include "tests/hw_check.h"
@@ -176,6 +177,34 @@ TEST(Sectioning, RaysCrossSectionEdgesThroughTheSectionMemory) {
   const hw::ChipResult slow = check({spec, {kViews[0]}, h});
   EXPECT_GT(slow.cycles, cut.cycles);
   EXPECT_GT(stat(slow, "compositing.transition_cycles"), stat(cut, "compositing.transition_cycles"));
+}
+
+}  // namespace
+}  // namespace vpsim
+
+namespace vpsim {
+namespace {
+
+// Too small is an error naming the buffer and the size the frame needs;
+// exactly that size runs, and the geometry's figure is what the run used.
+TEST(Sectioning, TooSmallSectionMemoryIsAnError) {
+  const std::string spec = "builtin:marschner-lobb?dims=40x21x17&bits=12";
+  hw::HwConfig h;
+  h.section_width = 10;
+  const hw::ChipResult r = check({spec, {kViews[0]}, h});
+  const double needed = stat(r, "section_memory.needed_states");
+  EXPECT_GT(needed, 0);
+  EXPECT_EQ(stat(r, "section_memory.peak_states"), needed);
+  h.section_memory_states = uint64_t(needed);
+  check({spec, {kViews[0]}, h});
+  h.section_memory_states = uint64_t(needed) - 1;
+  try {
+    check({spec, {kViews[0]}, h});
+    ADD_FAILURE() << "no error";
+  } catch (const hw::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("section_memory_states"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("needs " + std::to_string(uint64_t(needed))), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
