@@ -354,6 +354,17 @@ std::array<double, 2> project_to_image(const Scene::ViewSection& view, const Vol
           0.5 * (view.height - 1) - dot3(p, basis.up) / pixel};
 }
 
+Volume load_scene_volume(const Scene& scene) {
+  VolumeLoadOptions options;
+  options.bits = scene.volume.bits;
+  options.window = scene.volume.window;
+  options.spacing = scene.volume.spacing;
+  // Saturating: a max_mib beyond 2^44 MiB would overflow the conversion.
+  const double max_bytes = scene.volume.max_mib * double(1 << 20);
+  options.max_bytes = max_bytes < 0x1p64 ? uint64_t(max_bytes) : UINT64_MAX;
+  return load_volume(scene.volume.source, options);
+}
+
 FrameSetup make_frame(const Scene& scene, const Volume& volume) {
   VPSIM_CHECK(volume.dims[0] > 0 && volume.dims[1] > 0 && volume.dims[2] > 0);
   VPSIM_CHECK_EQ(volume.voxels.size(), volume.voxel_count());

@@ -117,6 +117,10 @@ struct PlaneGeometry {
 };
 PlaneGeometry plane_geometry(const FrameSetup& frame, int plane);
 
+// The scene's volume (volume.source) with the scene's conversion options
+// (bits, window, spacing) and memory limit (max_mib). Throws InputError.
+Volume load_scene_volume(const Scene& scene);
+
 // The driver: derives the frame set-up from a validated scene and a volume.
 // Throws InputError for combinations the renderer does not support.
 FrameSetup make_frame(const Scene& scene, const Volume& volume);

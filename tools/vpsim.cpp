@@ -81,18 +81,6 @@ std::string rgba_text(const arith::Rgba& p) {
   return num(p.r, 9) + " " + num(p.g, 9) + " " + num(p.b, 9) + " " + num(p.a, 9);
 }
 
-// The scene's volume with the scene's conversion options and memory limit.
-Volume load_scene_volume(const Scene& scene) {
-  VolumeLoadOptions options;
-  options.bits = scene.volume.bits;
-  options.window = scene.volume.window;
-  options.spacing = scene.volume.spacing;
-  // Saturating: a max_mib beyond 2^44 MiB would overflow the conversion.
-  const double max_bytes = scene.volume.max_mib * double(1 << 20);
-  options.max_bytes = max_bytes < 0x1p64 ? uint64_t(max_bytes) : UINT64_MAX;
-  return load_volume(scene.volume.source, options);
-}
-
 // --- vpsim golden ---
 struct GoldenArgs {
   std::string scene_file, volume, out;
