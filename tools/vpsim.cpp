@@ -1,4 +1,5 @@
-// vpsim: the command line. The only file that includes CLI11 (slow to compile).
+// vpsim: the command line. With tools/fps.cpp (`vpsim fps`), the only files that
+// include CLI11 (slow to compile).
 //
 // Exit codes: 0 ok; 1 internal error; 2 bad input or usage; 3 `compare`
 // found a difference; 130 / 143 interrupted by SIGINT / SIGTERM.
@@ -29,6 +30,7 @@
 #include "traces/image_io.h"
 #include "traces/run_summary.h"
 #include "traces/summary.h"
+#include "tools/fps.h"
 
 namespace {
 
@@ -331,6 +333,8 @@ int run(int argc, char** argv) {
   compare_cmd->footer("Prints 'bit-exact' and exits 0, or the first difference and error figures and exits 3;\n"
                       "exits 2 if an image cannot be read or the sizes differ.");
 
+  const FpsCommand fps = add_fps_command(app);  // tools/fps.cpp
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -343,6 +347,7 @@ int run(int argc, char** argv) {
   if (*run_cmd) return run_sim(runargs, command_line(argc, argv));
   if (*info_cmd) return run_info(info_volume);
   if (*compare_cmd) return run_compare(compare_a, compare_b);
+  if (*fps.app) return fps.run(command_line(argc, argv));
   throw InternalError("no command ran");
 }
 
