@@ -107,8 +107,8 @@ class FpsCommand : public ::testing::Test {
 };
 
 constexpr const char* kVolume = "--volume 'builtin:sphere?n=24'";
-const std::vector<std::string> kDefaultEntries = {"vp500",       "vp500-s2",     "vp500-p8",
-                                                  "vp500-ideal", "vp1000-class", "cube4-teramac"};
+const std::vector<std::string> kDefaultEntries = {"vp500",       "vp500-s2",    "vp500-p8",     "vp500-ideal",
+                                                  "vp500-sec64", "vp500-sec32", "vp1000-class", "cube4-teramac"};
 
 TEST_F(FpsCommand, DefaultSetOneRowPerEntryInEveryFormat) {
   const fs::path out = dir_ / "o";
@@ -142,7 +142,7 @@ TEST_F(FpsCommand, DefaultSetOneRowPerEntryInEveryFormat) {
   EXPECT_TRUE(rows[2].at("published_tag").empty());  // vp500-p8 has none
   EXPECT_EQ(rows[1].at("supersampling [x]"), "2");
   EXPECT_EQ(rows[2].at("pipelines [pipelines]"), "8");
-  EXPECT_EQ(rows[5].at("clock [MHz]"), "0.96");
+  EXPECT_EQ(rows.back().at("clock [MHz]"), "0.96");  // cube4-teramac
   for (const auto& row : rows) {
     const double cycles = std::stod(row.at("cycles [cycles]")), mhz = std::stod(row.at("clock [MHz]"));
     EXPECT_NEAR(std::stod(row.at("fps [frames/s]")), mhz * 1e6 / cycles, 1e-6 * mhz * 1e6 / cycles);
