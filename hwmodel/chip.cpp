@@ -141,9 +141,13 @@ ChipResult run(const HwConfig& config, const FrameSetup& frame, const Volume& vo
   stats.add_counter("shading.lut_reads", "lookups", "classification table reads", &shader.lut_reads);
   stats.add_counter("compositing.composites", "samples", "samples composited into ray states",
                     &compositor.composites);
-  stats.add_counter("compositing.transition_cycles", "cycles",
-                    "cycles moving rays that leave a plane's window (finish, to and from the section memory)",
-                    &compositor.transition_cycles);
+  stats.add_counter("compositing.move_waits", "cycles",
+                    "cycles a group waited for the mover (a ray leaving its entry, or coming back from the section "
+                    "memory)",
+                    &compositor.move_waits);
+  stats.add_counter("compositing.moves", "rays",
+                    "rays moved out of or into the compositing buffer (finished, to or from the section memory)",
+                    &compositor.moves);
   stats.add_counter("compositing.pixels_written", "pixels", "finished rays written to the base-plane memory",
                     &compositor.pixels_written);
   stats.add_counter("section_memory.writes", "ray states", "ray states written at a section's far edge",

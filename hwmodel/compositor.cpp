@@ -25,14 +25,14 @@ Compositor<P>::Compositor(const sim::Clock& clock, const FrameSetup& frame, cons
                 ch_ = frame.pdims[1] + 1;
                 return size_t(cw_) * size_t(ch_);
               }(),
-              kStateBits, unsigned(P), unsigned(P)),
-      tags_(states_.entries(), 0),
+              kStateBits, unsigned(P + 1), unsigned(P + 1)),  // the lanes' ports and the mover's
+      tags_(states_.entries(), 0), pending_(states_.entries(), 0),
       base_(frame.base_width, frame.base_height) {
   VPSIM_CHECK(config.section_memory_bits > 0);
   std::fill(base_.pixels.begin(), base_.pixels.end(), ops::finish_ray(frame, ops::RayState{}));
   // What the section memory must hold: at every plane transition a section
   // writes the rays leaving through its far edge and reads those the previous
-  // one wrote there (the same counts plan_transition produces).
+  // one wrote there, row by row (the order plan_transition queues them in).
   const auto outside = [](const Window& a, const Window& b) {  // columns of a not in b
     return int64_t(std::max(0, std::min(a.u1, b.u0 - 1) - a.u0 + 1) + std::max(0, a.u1 - std::max(a.u0, b.u1 + 1) + 1));
   };
@@ -40,9 +40,12 @@ Compositor<P>::Compositor(const sim::Clock& clock, const FrameSetup& frame, cons
   for (int s = 0; s < int(sections.size()); ++s)
     for (size_t n = 1; n < planes.size(); ++n) {
       const Window a = window_of(s, planes[n - 1]), b = window_of(s, planes[n]);
+      // Row by row, as queued: the row's leaving rays, then its returning one(s).
       const int64_t rows = std::max(0, std::min(a.v1, b.v1) - std::max(a.v0, b.v0) + 1);
-      if (s + 1 < int(sections.size())) peak = std::max(peak, held += rows * outside(a, b));
-      if (s > 0) held -= rows * outside(b, a);
+      const int64_t out = s + 1 < int(sections.size()) ? outside(a, b) : 0, back = s > 0 ? outside(b, a) : 0;
+      if (rows == 0) continue;
+      peak = std::max(peak, held + (rows - 1) * std::max<int64_t>(out - back, 0) + out);
+      held += rows * (out - back);
     }
   VPSIM_CHECK_EQ(held, 0);
   section_memory_needed = uint64_t(peak);
@@ -69,28 +72,42 @@ typename Compositor<P>::Window Compositor<P>::window_of(int section, int plane) 
 // the previous section spilled come back in the order it spilled them.
 template <int P>
 void Compositor<P>::plan_transition(const Window& from, const Window* to, bool last_section) {
-  ops_.clear();
-  next_op_ = 0;
-  const auto leave = [&](int u, int v, bool onward) { ops_.push_back({onward ? Move::Spill : Move::Finish, u, v}); };
-  for (int v = from.v0; v <= from.v1; ++v) {
-    if (!to || v < to->v0 || v > to->v1) {  // the whole row leaves
+  if (next_op_ == ops_.size()) {  // all done: reuse the queue's storage
+    ops_.clear();
+    next_op_ = 0;
+  }
+  const auto queue = [&](Move m, int u, int v) {
+    ops_.push_back({m, u, v});
+    ++pending_[slot(u, v)];
+  };
+  const auto leave = [&](int u, int v, bool onward) { queue(onward ? Move::Spill : Move::Finish, u, v); };
+  // Row by row, so a beam's returning ray is queued right after the rays
+  // leaving that row, not behind the whole plane's.
+  const bool fills = to && section_ > 0;
+  const int v_lo = to ? std::min(from.v0, to->v0) : from.v0, v_hi = to ? std::max(from.v1, to->v1) : from.v1;
+  for (int v = v_lo; v <= v_hi; ++v) {
+    const bool in_from = v >= from.v0 && v <= from.v1, in_to = to && v >= to->v0 && v <= to->v1;
+    if (in_from && !in_to) {  // the whole row leaves
       for (int u = from.u0; u <= from.u1; ++u) leave(u, v, false);
       continue;
     }
+    if (!in_from || !in_to) continue;
     for (int u = from.u0; u <= std::min(from.u1, to->u0 - 1); ++u) leave(u, v, !last_section);
     for (int u = std::max(from.u0, to->u1 + 1); u <= from.u1; ++u) leave(u, v, !last_section);
-  }
-  if (!to || section_ == 0) return;
-  for (int v = std::max(to->v0, from.v0); v <= std::min(to->v1, from.v1); ++v) {
-    for (int u = to->u0; u <= std::min(to->u1, from.u0 - 1); ++u) ops_.push_back({Move::Fill, u, v});
-    for (int u = std::max(to->u0, from.u1 + 1); u <= to->u1; ++u) ops_.push_back({Move::Fill, u, v});
+    if (!fills) continue;
+    for (int u = to->u0; u <= std::min(to->u1, from.u0 - 1); ++u) queue(Move::Fill, u, v);
+    for (int u = std::max(to->u0, from.u1 + 1); u <= to->u1; ++u) queue(Move::Fill, u, v);
   }
 }
 
 template <int P>
-bool Compositor<P>::run_ops() {
+void Compositor<P>::move(int budget) {
+  if (next_op_ == ops_.size()) {
+    port_bits_ = 0;
+    return;
+  }
   port_bits_ = std::min<int64_t>(port_bits_ + config_.section_memory_bits, kStateBits + config_.section_memory_bits);
-  for (int n = 0; n < P && next_op_ < ops_.size(); ++n) {
+  for (int n = 0; n < budget && next_op_ < ops_.size(); ++n) {
     const Op& op = ops_[next_op_];
     if (op.move != Move::Finish) {
       if (port_bits_ < kStateBits) break;  // the section memory's port is busy
@@ -120,14 +137,23 @@ bool Compositor<P>::run_ops() {
         VPSIM_CHECK(!r.has_previous);  // a ray off the base plane never had a sample
       }
     }
+    --pending_[s];
+    ++moves;
     ++next_op_;
   }
-  if (next_op_ < ops_.size()) return false;
-  port_bits_ = 0;
-  if (section_head_ == section_memory_.size()) {  // all read back: reuse the storage
+  if (section_head_ == section_memory_.size() && section_head_ > 0) {  // all read back: reuse the storage
     section_memory_.clear();
     section_head_ = 0;
   }
+}
+
+template <int P>
+bool Compositor<P>::ready(const ShadedGroup<P>& g) {
+  const PlaneGeometry& pg = registers_.of(frame_, g.pos.plane);
+  const int v = g.pos.j - pg.shift_j;
+  const int col0 = sections_[size_t(g.pos.section)].col0 + g.pos.g * P;
+  for (int q = 0; q < P; ++q)
+    if (((g.valid >> q) & 1u) && pending_[slot(col0 + q - pg.shift_i, v)]) return false;
   return true;
 }
 
@@ -157,67 +183,64 @@ inline void Compositor<P>::update(ops::RayState& r, const ShadedGroup<P>& g, int
 template <int P>
 void Compositor<P>::tick(sim::Fifo<ShadedGroup<P>>& in) {
   if (finished_) return;
-  if (next_op_ < ops_.size()) {  // moving rays between planes
-    ++transition_cycles;
-    ++activity.busy;
-    if (run_ops() && finishing_) {
-      VPSIM_CHECK(section_head_ == section_memory_.size());  // every spilled ray was read back
-      finished_ = true;
-    }
-    return;
-  }
+  bool composited = false;
   if (stalls && stalls->stall()) {
     ++activity.stalled;
-    return;
-  }
-  if (!usable(in, clock_.now)) {
+  } else if (!usable(in, clock_.now)) {
     ++activity.starved;
-    return;
-  }
-  const ShadedGroup<P>& g = in.front();
-  if (g.pos.section != section_ || g.pos.plane != plane_) {  // a new plane: move the rays that leave
-    const Window to = window_of(g.pos.section, g.pos.plane);
-    // A new section starts empty: the last one ended by finishing its rays.
-    if (g.pos.section == section_) plan_transition(window_, &to, section_ + 1 == int(sections_.size()));
-    section_ = g.pos.section;
-    plane_ = g.pos.plane;
-    window_ = to;
-    if (next_op_ < ops_.size()) {
-      ++transition_cycles;
+  } else if (const ShadedGroup<P>& g = in.front(); g.pos.section == section_ || !finishing_) {
+    if (g.pos.section != section_ || g.pos.plane != plane_) {  // a new plane: queue the rays that leave
+      const Window to = window_of(g.pos.section, g.pos.plane);
+      // A new section starts empty: the last one ended by finishing its rays.
+      if (g.pos.section == section_) plan_transition(window_, &to, section_ + 1 == int(sections_.size()));
+      section_ = g.pos.section;
+      plane_ = g.pos.plane;
+      window_ = to;
+    }
+    if (!ready(g)) {
+      ++move_waits;
+      ++activity.blocked;
+    } else {
+      composite(g);
+      composited = true;
       ++activity.busy;
-      run_ops();
-      return;
-    }
-  }
-  if (g.valid) {
-    const PlaneGeometry& pg = registers_.of(frame_, g.pos.plane);
-    const int v = g.pos.j - pg.shift_j;
-    const int col0 = sections_[size_t(g.pos.section)].col0 + g.pos.g * P;
-    for (int q = 0; q < P; ++q) {
-      if (!((g.valid >> q) & 1u)) continue;
-      const int u = col0 + q - pg.shift_i;
-      const size_t s = slot(u, v);
-      const uint64_t t = tag(u, v);
-      if (tags_[s] != t) {  // the ray's first sample in this section: its entry is free
-        VPSIM_CHECK(tags_[s] == 0 && window_.has(u, v));
-        tags_[s] = t;
+      if (g.pos.plane_last && g.pos.plane == last_plane_) {  // the section's last plane: finish its rays
+        plan_transition(window_, nullptr, true);
+        finishing_ = g.pos.section + 1 == int(sections_.size());
+        section_ = -1;
       }
-      ops::RayState r = states_.read(s);
-      ++samples;
-      if (r.done) continue;
-      update(r, g, q);
-      states_.write(s, r);
-      ++composites;
+      in.pop();
     }
   }
-  ++activity.busy;
-  if (g.pos.plane_last && g.pos.plane == last_plane_) {  // the section's last plane: finish its rays
-    plan_transition(window_, nullptr, true);
-    finishing_ = g.pos.section + 1 == int(sections_.size());
-    section_ = -1;
-    if (finishing_ && ops_.empty()) finished_ = true;
+  move(composited ? 1 : P);
+  if (finishing_ && next_op_ == ops_.size()) {
+    VPSIM_CHECK(section_head_ == section_memory_.size());  // every spilled ray was read back
+    finished_ = true;
   }
-  in.pop();
+}
+
+template <int P>
+void Compositor<P>::composite(const ShadedGroup<P>& g) {
+  if (!g.valid) return;
+  const PlaneGeometry& pg = registers_.of(frame_, g.pos.plane);
+  const int v = g.pos.j - pg.shift_j;
+  const int col0 = sections_[size_t(g.pos.section)].col0 + g.pos.g * P;
+  for (int q = 0; q < P; ++q) {
+    if (!((g.valid >> q) & 1u)) continue;
+    const int u = col0 + q - pg.shift_i;
+    const size_t s = slot(u, v);
+    const uint64_t t = tag(u, v);
+    if (tags_[s] != t) {  // the ray's first sample in this section: its entry is free
+      VPSIM_CHECK(tags_[s] == 0 && window_.has(u, v));
+      tags_[s] = t;
+    }
+    ops::RayState r = states_.read(s);
+    ++samples;
+    if (r.done) continue;
+    update(r, g, q);
+    states_.write(s, r);
+    ++composites;
+  }
 }
 
 template class Compositor<1>;

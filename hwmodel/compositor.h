@@ -5,13 +5,16 @@
 // The buffer is toroidal: ray (u, v) lives in entry (u mod Cw, v mod Ch) with
 // Cw = the section's output columns + 1 and Ch = Nj + 1, so the rays of two
 // consecutive planes (shifted by at most one column and beam) never collide.
-// Between planes the compositor moves the rays that leave the plane's window
-// (a transition, P entries per cycle):
+// When a plane starts, the rays leaving the window are queued for the mover,
+// which works beside the compositing (its own SRAM port; all P when the
+// compositor idles), in order:
 //   - a ray leaving through the section's far edge goes to the section memory
-//     (off chip, a FIFO in plane order) and is read back, in the same order,
-//     when the next section's window reaches it;
+//     (off chip, a FIFO, `section_memory_bits` per cycle) and is read back, in
+//     the same order, when the next section's window reaches it;
 //   - any other ray leaving (out of the volume, or after the section's last
 //     plane) is finished into the base-plane memory.
+// A sample whose entry still waits for a move (the old ray not yet out, or its
+// own state not yet back from the section memory) holds its group.
 // Rays entering the window otherwise start from the initial state, which is
 // what every entry holds once its ray has left. The base-plane memory starts
 // cleared to the finished initial state (the host clears it, as it would a
@@ -48,7 +51,8 @@ class Compositor {
   sim::Sram<ops::RayState>& states() { return states_; }
   Activity activity;
   uint64_t composites = 0, samples = 0;
-  uint64_t transition_cycles = 0;   // cycles spent moving rays between planes and sections
+  uint64_t move_waits = 0;          // cycles a group waited for the mover
+  uint64_t moves = 0;               // rays moved (finished, to or from the section memory)
   uint64_t spilled = 0, filled = 0;  // ray states to and from the section memory
   uint64_t pixels_written = 0;       // finished rays into the base-plane memory
   uint64_t section_memory_peak = 0;  // most states held in the section memory
@@ -67,7 +71,9 @@ class Compositor {
   };
   Window window_of(int section, int plane) const;
   void plan_transition(const Window& from, const Window* to, bool last_section);
-  bool run_ops();  // one cycle of the pending moves; true when none are left
+  void move(int budget);  // one cycle of the mover: up to `budget` moves, in order
+  bool ready(const ShadedGroup<P>& g);  // no lane's entry waits for a move
+  void composite(const ShadedGroup<P>& g);
   size_t slot(int u, int v) const {
     const int a = u % cw_, b = v % ch_;
     return size_t(b < 0 ? b + ch_ : b) * size_t(cw_) + size_t(a < 0 ? a + cw_ : a);
@@ -88,10 +94,11 @@ class Compositor {
   // Hardware keeps one valid bit per entry; the ray's id is the model's
   // check that the addressing never lets two rays share an entry.
   std::vector<uint64_t> tags_;
+  std::vector<uint16_t> pending_;  // per entry: queued moves that concern it
   std::vector<ops::RayState> section_memory_;  // off chip: a FIFO
   size_t section_head_ = 0;
   Image base_;
-  std::vector<Op> ops_;
+  std::vector<Op> ops_;  // the mover's queue
   size_t next_op_ = 0;
   int64_t port_bits_ = 0;  // section-memory transfer budget carried between cycles
   int section_ = -1, plane_ = -1;  // the window the buffer holds

@@ -176,7 +176,7 @@ TEST(Sectioning, RaysCrossSectionEdgesThroughTheSectionMemory) {
   h.section_memory_bits = 8;
   const hw::ChipResult slow = check({spec, {kViews[0]}, h});
   EXPECT_GT(slow.cycles, cut.cycles);
-  EXPECT_GT(stat(slow, "compositing.transition_cycles"), stat(cut, "compositing.transition_cycles"));
+  EXPECT_GT(stat(slow, "compositing.move_waits"), stat(cut, "compositing.move_waits"));
 }
 
 }  // namespace
