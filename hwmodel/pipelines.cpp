@@ -250,19 +250,18 @@ void Gradient<P>::tick(sim::Fifo<SampleGroup<P>>& in, sim::Fifo<GradientGroup<P>
       ++activity.blocked;
       return;
     }
-    emit(out, nullptr);
+    emit(out, nullptr);  // and the cycle goes on: the next input needs no output this cycle
     has_prev_ = false;
-    ++activity.busy;
-    return;
-  }
-  if (drain_ > 0) {  // the plane's last two beams were only neighbours
-    if (!beam1_.can_pop() || !beam2_.can_pop()) {
-      ++activity.blocked;
+    if (!usable(in, clock_.now) || drain_) {
+      ++activity.busy;
       return;
     }
-    beam1_.pop();
-    beam2_.pop();
-    --drain_;
+  }
+  if (drain_) {  // the plane's last two beams were only neighbours: reset both FIFOs
+    VPSIM_CHECK(beam1_.size() == size_t(drain_) && beam2_.size() == size_t(drain_));
+    while (beam1_.can_pop()) beam1_.pop();
+    while (beam2_.can_pop()) beam2_.pop();
+    drain_ = 0;
     ++activity.busy;
     return;
   }
@@ -307,7 +306,7 @@ void Gradient<P>::tick(sim::Fifo<SampleGroup<P>>& in, sim::Fifo<GradientGroup<P>
     beam2_.push(BeamValues<P>{centre.value});
     const bool plane_last = above.pos.plane_last;
     beam1_.push(in.pop());
-    if (plane_last) drain_ = int(beam1_.capacity()) - 1;
+    if (plane_last) drain_ = int(beam1_.capacity()) - 1;  // the groups of one beam in each FIFO
   }
   ++activity.busy;
 }

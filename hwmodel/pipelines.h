@@ -119,7 +119,7 @@ class Gradient {
   bool gradients_;
   sim::Fifo<SampleGroup<P>> beam1_;
   sim::Fifo<BeamValues<P>> beam2_;
-  int drain_ = 0;  // groups of the last two beams still to discard
+  int drain_ = 0;  // groups of the last two beams to discard (in one cycle)
   bool holding_ = false;
   Held held_;              // valid while holding_
   bool has_prev_ = false;  // the held group has a left neighbour in its beam:

@@ -151,11 +151,11 @@ TEST(HwModel, BadConfigurationsAreErrors) {
 namespace vpsim {
 namespace {
 
-// docs/hwmodel.md: with ideal memory the gradient stage is the bottleneck: per
-// plane it takes the (Nj+2)·G groups the sequencer issues, one more cycle for
-// each of the Nj beams it emits and G to discard the last two beams; then the
-// compositor flushes Wu·Wv/P rays; the first slices arrive at one burst
-// request per cycle.
+// docs/hwmodel.md: with ideal memory the pipelines take the (Nj+2)·G groups
+// the sequencer issues per plane, plus two cycles (the gradient's last group
+// of the plane and the reset of its beam FIFOs); then the compositor finishes
+// the Ni·Nj rays still in its buffer, P per cycle; the first slices arrive at
+// one burst request per cycle.
 TEST(HwModel, CyclesMatchTheAnalyticBound) {
   for (int P : {1, 4, 8}) {
     for (const char* dir : {"view.direction=[0.2,0.3,-1.0]", "view.direction=[1.0,0.4,0.1]"}) {
@@ -164,9 +164,9 @@ TEST(HwModel, CyclesMatchTheAnalyticBound) {
       hw::HwConfig h = ideal(P);
       const hw::ChipResult r = hw::simulate(h, f, vol);
       const double G = std::ceil((f.pdims[0] + 2.0) / P);
-      const double per_plane = (f.pdims[1] + 2) * G + f.pdims[1] + G;
+      const double per_plane = (f.pdims[1] + 2) * G + 2;
       const double first_slices = 4.0 * f.pdims[0] * f.pdims[1] / 8.0;  // bursts of 8 voxels
-      const double bound = f.planes * per_plane + double(f.base_width) * f.base_height / P + first_slices;
+      const double bound = f.planes * per_plane + double(f.pdims[0]) * f.pdims[1] / P + first_slices;
       EXPECT_NEAR(double(r.cycles), bound, 0.05 * bound) << "P=" << P << " " << dir;
       // And the sample rate is the pipelines' except for the halo and the
       // padding of the last group (large here: 42 columns in groups of 8).
