@@ -108,7 +108,7 @@ class FpsCommand : public ::testing::Test {
 
 constexpr const char* kVolume = "--volume 'builtin:sphere?n=24'";
 const std::vector<std::string> kDefaultEntries = {"vp500",       "vp500-s2",    "vp500-p8",     "vp500-ideal",
-                                                  "vp500-sec64", "vp500-sec32", "vp1000-class", "cube4-teramac"};
+                                                  "vp500-sec64", "vp500-nosec", "vp1000-class", "cube4-teramac"};
 
 TEST_F(FpsCommand, DefaultSetOneRowPerEntryInEveryFormat) {
   const fs::path out = dir_ / "o";
