@@ -12,6 +12,7 @@ target_link_libraries(vpsim_volume PRIVATE vpsim_nifti vpsim_teem ZLIB::ZLIB)
 
 add_library(vpsim_scene STATIC
   scene.cpp          # TOML scene: parse, validate, overrides, resolved output
+  toml_text.cpp      # what toml++ may see (a check before every parse)
 )
 target_include_directories(vpsim_scene PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vpsim_scene PUBLIC tomlplusplus::tomlplusplus)

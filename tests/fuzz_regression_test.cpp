@@ -105,7 +105,7 @@ TEST(FuzzRegression, NrrdDataFileFieldsAreValidated) {
   }
 }
 
-// The text vpsim checks before toml++ 3.3.0 sees it (golden/scene.cpp
+// The text vpsim checks before toml++ 3.3.0 sees it (golden/toml_text.h
 // toml_safe_text): non-ASCII outside strings and comments is a syntax error
 // of ours, valid TOML keeps its meaning, overrides must be UTF-8.
 TEST(FuzzRegression, SceneTextIsCheckedBeforeToml) {
@@ -121,6 +121,13 @@ TEST(FuzzRegression, SceneTextIsCheckedBeforeToml) {
   EXPECT_EQ(error_of("[view]\nazimuth = 1\xc3\x97\n"),
             "s.toml:2:12: non-ASCII character outside a string or comment");
   EXPECT_NE(error_of("[volume]\nsource = \"\"\"\\\xc3\xa9\"\"\"\n").find("invalid escape"), std::string::npos);
+  // A quote inside a bare value opens no string: toml++ reads the value on
+  // to the U+00D7 (found by fuzz_hw_config). Nor after a closing quote.
+  EXPECT_EQ(error_of("[view]\nazimuth = 0.9'9\xc3\x97\n"), "s.toml:2:16: non-ASCII character outside a string or comment");
+  EXPECT_EQ(error_of("view.azimuth = 1.\"\xc3\x97\"\n"), "s.toml:1:19: non-ASCII character outside a string or comment");
+  EXPECT_EQ(error_of("view = {azimuth = [1, 2.'\xc3\x97']}\n"),
+            "s.toml:1:26: non-ASCII character outside a string or comment");
+  EXPECT_EQ(error_of("a = 'x''\xc3\x97'\n"), "s.toml:1:9: non-ASCII character outside a string or comment");
   EXPECT_NE(error_of("", {"volume.source=a\xf4sb"}).find("not valid UTF-8"), std::string::npos);
   // Valid TOML means what it meant: comments, strings, and the character
   // after a line-ending backslash (passed to toml++ as \u00E9).
@@ -128,6 +135,11 @@ TEST(FuzzRegression, SceneTextIsCheckedBeforeToml) {
       "# r\xc3\xa9sum\xc3\xa9\n[volume]\nsource = \"\"\"\\\n   \xc3\xa9t\xc3\xa9.nii\"\"\"  # \xc2\xa7\n", "s.toml");
   EXPECT_EQ(s.volume.source, "\xc3\xa9t\xc3\xa9.nii");
   EXPECT_EQ(vpsim::parse_scene("volume.source = '\xc2\xa7.nii'\n", "s.toml").volume.source, "\xc2\xa7.nii");
+  EXPECT_EQ(vpsim::parse_scene("volume={source=\"\xc2\xa7.nii\"}\n", "s.toml").volume.source, "\xc2\xa7.nii");
+  EXPECT_EQ(vpsim::parse_scene("[volume]\nsource='''\xc2\xa7.nii'''\n", "s.toml").volume.source, "\xc2\xa7.nii");
+  // A dotted key may quote a part (unknown here, but no syntax error).
+  EXPECT_NE(error_of("view.'\xc3\xa9' = 1\n").find("unknown key"), std::string::npos) << error_of("view.'\xc3\xa9' = 1\n");
+  EXPECT_NE(error_of("view = {a.'\xc3\xa9' = 1}\n").find("unknown key"), std::string::npos);
   EXPECT_EQ(vpsim::parse_scene("\xef\xbb\xbf[view]\nwidth = 64\n", "s.toml").view.width, 64);  // BOM
   EXPECT_EQ(vpsim::parse_scene("", "s.toml", {"volume.source=\xc3\xa9.nii"}).volume.source, "\xc3\xa9.nii");
 }
