@@ -1,11 +1,15 @@
 // HwConfig from TOML (a preset file plus key=value overrides), and back.
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <sstream>
+#include <string_view>
 
+#include "golden/toml_text.h"
 #include "hwmodel/config_error.h"
 #include "hwmodel/hw_config.h"
 
@@ -26,6 +30,10 @@ Key integer(std::string name, T& field) {
             const auto v = n.value<int64_t>();
             if (!n.is_integer() || !v) throw ConfigError(name, where + "expected an integer");
             if (*v < 0) throw ConfigError(name, where + "must not be negative, got " + std::to_string(*v));
+            // Never wrapped into range: 2^32 + 4 is not 4.
+            if (uint64_t(*v) > uint64_t(std::numeric_limits<T>::max()))
+              throw ConfigError(name, where + std::to_string(*v) + " is too large (at most " +
+                                          std::to_string(std::numeric_limits<T>::max()) + ")");
             field = T(*v);
           },
           [&field] { return std::to_string(field); }};
@@ -74,7 +82,12 @@ std::vector<Key> keys_of(HwConfig& c) {
       {"memory.layout",
        [&m](const toml::node& n, const std::string& where) {
          if (!n.is_string()) throw ConfigError("memory.layout", where + "expected \"linear\", \"blocked\" or \"skewed\"");
-         m.layout = parse_layout(*n.value<std::string>());
+         const std::string name = *n.value<std::string>();
+         try {
+           m.layout = parse_layout(name);
+         } catch (const ConfigError&) {
+           throw ConfigError("memory.layout", where + "'" + name + "' is not one of linear, blocked, skewed");
+         }
        },
        [&m] {
          std::string s = "\"";
@@ -108,13 +121,58 @@ std::vector<Key> keys_of(HwConfig& c) {
   };
 }
 
+// The text goes through toml_safe_text first (golden/toml_text.h: toml++
+// 3.3.0 has undefined behaviour on some non-ASCII text).
 toml::table parse_text(const std::string& text, const std::string& origin) {
   try {
-    return toml::parse(text, std::string_view(origin));
+    return toml::parse(toml_safe_text(text), std::string_view(origin));
+  } catch (const TomlTextError& e) {
+    throw ConfigError(origin, std::to_string(e.line) + ":" + std::to_string(e.column) + ": " + e.what);
   } catch (const toml::parse_error& e) {
     throw ConfigError(origin, std::to_string(e.source().begin.line) + ":" + std::to_string(e.source().begin.column) +
                                   ": " + std::string(e.description()));
   }
+}
+
+std::string trim(std::string_view s) {
+  const size_t b = s.find_first_not_of(" \t"), e = s.find_last_not_of(" \t");
+  return b == std::string_view::npos ? std::string() : std::string(s.substr(b, e - b + 1));
+}
+
+// One "key=value" override as a table holding just that key. The key is
+// dotted (each part trimmed), never parsed as TOML; the value is TOML if
+// "x = VALUE" is a TOML document holding x alone, else the text as a string.
+// So no override sets a key other than its own, and none reaches toml++
+// unchecked.
+toml::table parse_override(const std::string& o) {
+  const std::string where = "override \"" + o + "\"";
+  const size_t eq = o.find('=');
+  if (eq == std::string::npos) throw ConfigError(where, "expected key=value");
+  const std::string key = trim(std::string_view(o).substr(0, eq)), raw = trim(std::string_view(o).substr(eq + 1));
+  std::vector<std::string> path;
+  for (size_t b = 0;;) {
+    const size_t dot = key.find('.', b);
+    path.push_back(trim(std::string_view(key).substr(b, dot == std::string::npos ? dot : dot - b)));
+    if (path.back().empty()) throw ConfigError(where, "empty key or key part before '='");
+    if (dot == std::string::npos) break;
+    b = dot + 1;
+  }
+  toml::table value;
+  try {
+    value = toml::parse(toml_safe_text("x = " + raw));
+  } catch (const toml::parse_error&) {
+  } catch (const TomlTextError&) {
+  }
+  if (value.size() != 1 || !value.contains("x")) {
+    if (!valid_utf8(raw)) throw ConfigError(key, where + ": the value is not valid UTF-8");
+    value = toml::table{{"x", raw}};
+  }
+  toml::table t;
+  toml::table* at = &t;
+  for (size_t i = 0; i + 1 < path.size(); ++i)
+    at = at->insert_or_assign(path[i], toml::table{}).first->second.as_table();
+  at->insert_or_assign(path.back(), *value.get("x"));
+  return t;
 }
 
 // Every leaf of the table as a dotted key.
@@ -144,19 +202,7 @@ HwConfig parse_hw_config(const std::string& text, const std::string& origin,
     }
   };
   apply(parse_text(text, origin), origin + ": ");
-  for (const std::string& o : overrides) {
-    const size_t eq = o.find('=');
-    if (eq == std::string::npos || eq == 0) throw ConfigError(o, "expected key=value");
-    const std::string key = o.substr(0, eq), value = o.substr(eq + 1);
-    // The value as TOML if it parses as one, else as a string.
-    toml::table t;
-    try {
-      t = toml::parse(key + " = " + value);
-    } catch (const toml::parse_error&) {
-      t = toml::parse(key + " = \"\"\"" + value + "\"\"\"");
-    }
-    apply(t, "override \"" + o + "\": ");
-  }
+  for (const std::string& o : overrides) apply(parse_override(o), "override \"" + o + "\": ");
   c.validate();
   return c;
 }

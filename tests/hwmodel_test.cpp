@@ -1,10 +1,13 @@
 // The hardware model's base plane equals the golden's in every bit.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <random>
 #include <sstream>
+#include <typeinfo>
 
 #include "golden/builtin.h"
 #include "golden/frame.h"
@@ -12,6 +15,7 @@
 #include "golden/scene.h"
 #include "hwmodel/chip.h"
 #include "hwmodel/config_error.h"
+#include "hwmodel/hw_config.h"
 #include "hwmodel/voxel_memory/voxel_mapper.h"
 
 namespace vpsim {
@@ -181,6 +185,90 @@ TEST(HwModel, BadConfigurationsAreErrors) {
   EXPECT_THROW(check({"builtin:sphere?n=8", {}, h}), hw::ConfigError);
   EXPECT_THROW(check({"builtin:sphere?n=8", {"sampling.gradient=\"voxel-interpolated\""}, hw::HwConfig{}}),
                InputError);
+}
+
+// ---- the configuration text and its overrides (hwmodel/hw_config.cpp)
+
+// The message of the ConfigError that parse_hw_config throws; fails the test
+// on any other exception (a toml++ parse_error escaped here once) or none.
+std::string config_error_of(const std::string& text, const std::vector<std::string>& overrides = {}) {
+  try {
+    hw::parse_hw_config(text, "hw.toml", overrides);
+  } catch (const hw::ConfigError& e) {
+    return e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "not a ConfigError: " << typeid(e).name() << ": " << e.what();
+    return "";
+  }
+  ADD_FAILURE() << "no error for " << text << " with " << overrides.size() << " overrides";
+  return "";
+}
+
+TEST(HwConfigText, OverridesThatAreNotTomlAreConfigErrorsNamingThem) {
+  // Keys no TOML document can hold; values that broke the old fallback
+  // (the text wrapped in """...""" and parsed again, uncaught).
+  for (const std::string o : {"a b=1", "a]b=1", "[memory]=1", "pipe\nlines=4", "memory.t_cl\n=3", "=4", " =4",
+                              ".pipelines=4", "memory..t_cl=3", "memory.=3", "#x=1", "\"pipelines\"=4",
+                              "memory.layout=x\"\"\"y", "memory.layout=\"\"\"\"\"\"\"", "pipelines=4\\"}) {
+    const std::string msg = config_error_of("", {o});
+    EXPECT_NE(msg.find("override \"" + o + "\""), std::string::npos) << o << ": " << msg;
+  }
+  EXPECT_EQ(config_error_of("", {"pipelines"}), "override \"pipelines\": expected key=value");
+  EXPECT_EQ(config_error_of("", {"memory..t_cl=3"}), "override \"memory..t_cl=3\": empty key or key part before '='");
+  EXPECT_NE(config_error_of("", {"memory.layout=\xff"}).find("memory.layout: override \"memory.layout=\xff\": the value is "
+                                                             "not valid UTF-8"),
+            std::string::npos);
+}
+
+TEST(HwConfigText, AnOverrideSetsItsOwnKeyOnly) {
+  // "x = VALUE" holding more than x is not a TOML value: the text is a
+  // string, which an integer key refuses (it used to set memory.t_cl too).
+  const std::string msg = config_error_of("", {"pipelines=4\nmemory.t_cl=9"});
+  EXPECT_EQ(msg.rfind("pipelines: override", 0), 0u) << msg;
+  EXPECT_NE(msg.find("expected an integer"), std::string::npos) << msg;
+  EXPECT_NE(config_error_of("", {"memory.t_cl=3\n[x]"}).find("memory.t_cl"), std::string::npos);
+  // What overrides may look like: spaces, bare strings, inline tables.
+  const hw::HwConfig c = hw::parse_hw_config("", "hw.toml",
+                                             {" memory . t_cl = 4 ", "memory.layout= linear", "memory={t_rcd=5, ddr=false}",
+                                              "stall_rate=0.25", "memory.layout=\"blocked\""});
+  EXPECT_EQ(c.memory.t_cl, 4u);
+  EXPECT_EQ(c.memory.t_rcd, 5u);
+  EXPECT_EQ(c.memory.layout, hw::VoxelLayout::Blocked);
+  EXPECT_EQ(c.stall_rate, 0.25);
+}
+
+TEST(HwConfigText, IntegersAreNeverWrappedIntoRange) {
+  EXPECT_NE(config_error_of("pipelines = 4294967300\n").find("pipelines: hw.toml: 4294967300 is too large (at most "
+                                                             "2147483647)"),
+            std::string::npos);
+  EXPECT_NE(config_error_of("", {"memory.modules=4294967300"}).find("memory.modules: override"), std::string::npos);
+  EXPECT_NE(config_error_of("", {"memory.t_refi=4294967296"}).find("is too large (at most 4294967295)"),
+            std::string::npos);
+  EXPECT_NE(config_error_of("", {"memory.banks=-4"}).find("must not be negative"), std::string::npos);
+  EXPECT_NE(config_error_of("", {"watchdog_cycles=9223372036854775808"}).find("watchdog_cycles"), std::string::npos);
+  EXPECT_EQ(hw::parse_hw_config("watchdog_cycles = 9223372036854775807\n", "hw.toml").watchdog_cycles,
+            uint64_t(9223372036854775807));
+}
+
+TEST(HwConfigText, TextIsCheckedBeforeToml) {
+  // Non-ASCII outside a string: toml++ 3.3.0 would reach TOML_UNREACHABLE
+  // (golden/toml_text.h); here it is a syntax error with line and column.
+  EXPECT_EQ(config_error_of("pipelines = 4\nseed = 1\xc3\x97\n"),
+            "hw.toml: 2:9: non-ASCII character outside a string or comment");
+  EXPECT_NE(config_error_of("", {"seed=1\xc3\x97"}).find("expected an integer"), std::string::npos);
+  EXPECT_EQ(hw::parse_hw_config("# r\xc3\xa9sum\xc3\xa9\npipelines = 8\n", "hw.toml").pipelines, 8);
+}
+
+TEST(HwConfigText, ResolvedTextRoundTrips) {
+  const std::string preset = std::string(VPSIM_TESTS_DIR) + "/../hwmodel/presets/vp500.toml";
+  for (const std::vector<std::string>& o : std::vector<std::vector<std::string>>{
+           {}, {"memory.layout=linear", "stall_rate=0.1", "memory.mem_clock_mhz=133.333"},
+           {"memory.word_bits=8", "memory.bus_bits=8", "memory.ddr=true", "memory.burst_length=8"},
+           {"memory.bus_bits=64", "memory.burst_length=2", "pipelines=16", "memory.t_refi=0"}}) {
+    const hw::HwConfig c = hw::load_hw_config(preset, o);
+    const std::string text = hw::hw_config_to_toml(c);
+    EXPECT_EQ(hw::hw_config_to_toml(hw::parse_hw_config(text, "resolved")), text);
+  }
 }
 
 }  // namespace
