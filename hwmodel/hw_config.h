@@ -21,6 +21,12 @@ struct HwConfig {
 
   double clock_mhz() const { return memory.pipeline_clock_mhz; }
   void validate() const;  // ConfigError naming the key
+  // The smallest watchdog_cycles validate() accepts: the longest a run can
+  // go without progress that is not a deadlock (a burst read through two
+  // refreshes and a row conflict at these timings and clocks, plus a run
+  // of random stalls that stall_rate makes practically impossible). Needs
+  // a valid memory config and stall_rate.
+  uint64_t min_watchdog_cycles() const;
 };
 
 }  // namespace vpsim::hw

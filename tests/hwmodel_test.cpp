@@ -259,6 +259,69 @@ TEST(HwConfigText, TextIsCheckedBeforeToml) {
   EXPECT_EQ(hw::parse_hw_config("# r\xc3\xa9sum\xc3\xa9\npipelines = 8\n", "hw.toml").pipelines, 8);
 }
 
+TEST(HwConfigText, RangesThatWouldHangOrAllocate) {
+  // A clock ratio of 10^8 ran 10^8 memory cycles per pipeline cycle; a
+  // link FIFO of 2^31 groups allocated it.
+  EXPECT_EQ(config_error_of("", {"memory.mem_clock_mhz=100000", "memory.pipeline_clock_mhz=0.001"})
+                .rfind("memory.mem_clock_mhz: ", 0),
+            0u);
+  EXPECT_NE(config_error_of("", {"memory.mem_clock_mhz=7.8"}).find("ratio must be within 1/16 .. 16"), std::string::npos);
+  EXPECT_NO_THROW(hw::parse_hw_config("", "hw.toml", {"memory.mem_clock_mhz=2000"}));  // 16 x 125
+  EXPECT_NE(config_error_of("", {"memory.mem_clock_mhz=2000.001"}).find("memory.mem_clock_mhz"), std::string::npos);
+  EXPECT_EQ(config_error_of("", {"link_fifo_depth=2147483647"}), "link_fifo_depth: must be at most 4096, got 2147483647");
+}
+
+// The watchdog must outlast every legitimate wait: a slow memory clock and a
+// high stall rate with watchdog_cycles = 100 stopped valid runs with an
+// internal error ("no progress").
+TEST(HwConfigText, WatchdogMustOutlastTheLongestWait) {
+  EXPECT_EQ(config_error_of("", {"watchdog_cycles=100", "memory.mem_clock_mhz=7.9"}).rfind("watchdog_cycles: must be >= ", 0),
+            0u);
+  EXPECT_NE(config_error_of("", {"watchdog_cycles=100", "stall_rate=0.99"}).find("watchdog_cycles"), std::string::npos);
+  EXPECT_NE(config_error_of("", {"watchdog_cycles=99", "memory.ideal=true"}).find("must be >= 100"), std::string::npos);
+  EXPECT_NE(config_error_of("", {"memory.t_rc=100000", "memory.t_rfc=100000", "memory.t_refi=300000"})
+                .find("watchdog_cycles: must be >= "),
+            std::string::npos);
+  EXPECT_EQ(hw::HwConfig{}.min_watchdog_cycles(), 110u);  // the preset's timings: 200000 is plenty
+}
+
+// Random memory timings, clocks, depths and stall rates, each run with the
+// smallest watchdog validate() accepts: never a SimError, always bit-exact.
+// VPSIM_WATCHDOG_SEED and VPSIM_WATCHDOG_RUNS draw others (seeds 1-3 x
+// 20000 configs, run once by hand, the same).
+TEST(HwConfigText, TightestWatchdogNeverFiresOnAValidConfig) {
+  const Volume vol = load_volume("builtin:noise?dims=11x7x6&bits=12");
+  const FrameSetup frame = make_frame(default_scene({"view.direction=[0.3,-0.4,-1.0]", "view.width=24",
+                                                     "view.height=24"}), vol);
+  const Image golden = render_golden(frame, vol, 1).base_plane;
+  std::mt19937 rng(std::getenv("VPSIM_WATCHDOG_SEED") ? unsigned(std::atoi(std::getenv("VPSIM_WATCHDOG_SEED"))) : 5u);
+  const int runs = std::getenv("VPSIM_WATCHDOG_RUNS") ? std::atoi(std::getenv("VPSIM_WATCHDOG_RUNS")) : 60;
+  auto pick = [&](unsigned lo, unsigned hi) { return std::uniform_int_distribution<unsigned>(lo, hi)(rng); };
+  for (int n = 0; n < runs; ++n) {
+    hw::HwConfig h;
+    hw::SdramConfig& m = h.memory;
+    m.layout = hw::VoxelLayout(pick(0, 2));
+    h.pipelines = 1 << pick(0, 3);
+    m.modules = pick(1, 6);
+    m.banks = pick(1, 8);
+    m.t_rcd = pick(1, 20), m.t_cl = pick(1, 20), m.t_ras = pick(1, 20), m.t_rp = pick(1, 20);
+    m.t_rc = m.t_ras + m.t_rp + pick(0, 10);
+    m.t_rrd = pick(1, 10), m.t_ccd = pick(1, 10), m.t_rfc = pick(1, 30);
+    const unsigned late = std::max(m.t_rc, m.beat_cycles() + m.banks + m.t_rp);  // SdramConfig::validate's rule
+    m.t_refi = pick(0, 3) == 0 ? 0 : late + m.t_rfc + m.t_rrd + m.t_rcd + pick(1, 100);
+    m.mem_clock_mhz = 125.0 * std::pow(2.0, std::uniform_real_distribution<double>(-3.9, 3.9)(rng));
+    m.queue_depth = pick(1, 16), m.return_depth = pick(1, 8), m.request_fifo_depth = pick(1, 8);
+    m.response_fifo_depth = pick(1, 8);
+    h.stall_rate = pick(0, 1) ? 0.0 : std::uniform_real_distribution<double>(0, 0.95)(rng);
+    h.seed = n;
+    h.watchdog_cycles = h.min_watchdog_cycles();
+    SCOPED_TRACE(hw::hw_config_to_toml(h));
+    hw::ChipResult r;
+    ASSERT_NO_THROW(r = hw::simulate(h, frame, vol));
+    EXPECT_EQ(diff(r.base_plane, golden), "bit-exact");
+  }
+}
+
 TEST(HwConfigText, ResolvedTextRoundTrips) {
   const std::string preset = std::string(VPSIM_TESTS_DIR) + "/../hwmodel/presets/vp500.toml";
   for (const std::vector<std::string>& o : std::vector<std::vector<std::string>>{

@@ -134,6 +134,8 @@ TEST(SdramConfig, BadValuesNameTheKey) {
       {"memory.mem_clock_mhz", [](SdramConfig& c) { c.mem_clock_mhz = 0.0; }},
       {"memory.mem_clock_mhz", [](SdramConfig& c) { c.mem_clock_mhz = std::nan(""); }},
       {"memory.pipeline_clock_mhz", [](SdramConfig& c) { c.pipeline_clock_mhz = -125.0; }},
+      {"memory.mem_clock_mhz", [](SdramConfig& c) { c.mem_clock_mhz = 2000.5; }},  // over 16 x 125 MHz
+      {"memory.mem_clock_mhz", [](SdramConfig& c) { c.pipeline_clock_mhz = 2200; }},  // under 1/16
       {"memory.request_fifo_depth", [](SdramConfig& c) { c.request_fifo_depth = 0; }},
       {"memory.queue_depth", [](SdramConfig& c) { c.queue_depth = 17; }},
       {"memory.return_depth", [](SdramConfig& c) { c.return_depth = 0; }},

@@ -1,7 +1,9 @@
 #include "hwmodel/voxel_memory/sdram_config.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <sstream>
 
 #include "hwmodel/config_error.h"
 
@@ -37,6 +39,12 @@ bool one_of(unsigned v, std::initializer_list<unsigned> set) {
   for (unsigned s : set)
     if (v == s) return true;
   return false;
+}
+
+std::string mhz_text(double mhz) {
+  std::ostringstream s;
+  s << mhz;
+  return s.str();
 }
 
 uint64_t khz(const char* key, double mhz) {
@@ -90,13 +98,26 @@ void SdramConfig::validate() const {
   if (t_rc < t_ras + t_rp)
     bad("t_rc", std::to_string(t_rc) + " < t_ras + t_rp = " + std::to_string(t_ras + t_rp) +
                     " (a row cycle is at least activate-to-precharge plus precharge)");
-  if (t_refi != 0 && t_refi <= t_rc + t_rfc)
-    bad("t_refi", std::to_string(t_refi) + " leaves no time between refreshes (need > t_rc + t_rfc = " +
-                      std::to_string(t_rc + t_rfc) + "; 0 disables refresh)");
+  // Every refresh interval must leave time for a READ. A refresh starts up
+  // to max(tRC, the last burst + one PRECHARGE per bank + tRP) after it is
+  // due, and a READ needs tRFC, tRRD and tRCD after it: with tREFI just over
+  // tRC + tRFC (the old rule) a module did nothing but ACTIVATE between
+  // refreshes for hundreds of cycles (found by a test of fuzz_hw_config's
+  // watchdog check).
+  const uint64_t late = std::max<uint64_t>(t_rc, uint64_t(beat_cycles()) + banks + t_rp);
+  const uint64_t min_refi = late + t_rfc + t_rrd + t_rcd;
+  if (t_refi != 0 && t_refi <= min_refi)
+    bad("t_refi", std::to_string(t_refi) + " leaves no time for a READ between refreshes (need > max(t_rc, burst + "
+                  "banks + t_rp) + t_rfc + t_rrd + t_rcd = " + std::to_string(min_refi) + "; 0 disables refresh)");
   range("t_refi", t_refi, 0, 100000000);
 
-  khz("mem_clock_mhz", mem_clock_mhz);
-  khz("pipeline_clock_mhz", pipeline_clock_mhz);
+  // The model runs mem/pipe memory cycles per pipeline cycle one by one, and a
+  // slow memory makes every wait pipe/mem times longer: both within 16.
+  const uint64_t mem = khz("mem_clock_mhz", mem_clock_mhz), pipe = khz("pipeline_clock_mhz", pipeline_clock_mhz);
+  if (mem > kMaxClockRatio * pipe || pipe > kMaxClockRatio * mem)
+    bad("mem_clock_mhz", mhz_text(mem_clock_mhz) + " MHz against pipeline_clock_mhz " + mhz_text(pipeline_clock_mhz) +
+                             " MHz: the ratio must be within 1/" + std::to_string(kMaxClockRatio) + " .. " +
+                             std::to_string(kMaxClockRatio));
 
   range("request_fifo_depth", request_fifo_depth, 1, 1024);
   range("queue_depth", queue_depth, 1, 16);

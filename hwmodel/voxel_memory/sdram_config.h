@@ -24,6 +24,9 @@ VoxelLayout parse_layout(const std::string& name);
 // Every burst carries one 2x2x2 mini-block's worth of voxel words, whatever the layout.
 inline constexpr unsigned kBurstWords = 8;
 
+// mem_clock_mhz / pipeline_clock_mhz must lie in [1/kMaxClockRatio, kMaxClockRatio].
+inline constexpr uint64_t kMaxClockRatio = 16;
+
 struct SdramConfig {
   VoxelLayout layout = VoxelLayout::Skewed;  // [R/I] VP500 skewed mini-blocks
 
