@@ -574,6 +574,28 @@ TEST(VoxelMemoryData, EveryBurstBitExactInEveryLayout) {
     }
 }
 
+// The host's copy of the SDRAM is kept by burst, not by address: the widest
+// organisation (64 modules x 32 banks x 64 KiB rows) took 256 MiB of host
+// memory for a tiny volume; it still delivers every voxel.
+TEST(VoxelMemoryData, WidestOrganisationStoresATinyVolume) {
+  SdramConfig c;
+  c.modules = 64;
+  c.banks = 32;
+  c.row_bytes = 65536;
+  c.word_bits = 8;
+  c.bus_bits = 8;
+  c.module_mbytes = 65536;
+  for (VoxelLayout layout : kLayouts) {
+    SCOPED_TRACE(layout_name(layout));
+    c.layout = layout;
+    const Volume v = make_volume({9, 5, 3}, 8);
+    Rig rig(c, v);
+    const std::vector<uint32_t> order = all_bursts(rig.mem.mapper());
+    const Stream s = run_stream(rig, order);
+    check_data(rig.mem, v, s, order.size());
+  }
+}
+
 // Bytes per memory cycle of a long stream of row hits over every bank and module:
 // modules x bus width, the peak.
 TEST(VoxelMemoryBandwidth, PeakIsModulesTimesBusTimesClock) {

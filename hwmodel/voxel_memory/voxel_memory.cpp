@@ -42,16 +42,15 @@ VoxelMemory::VoxelMemory(const sim::Clock& clock, const SdramConfig& config, con
     Module& mod = modules_[m];
     mod.requests = std::make_unique<sim::Fifo<BurstRequest>>(
         clock, name_ + ".m" + std::to_string(m) + ".requests", config_.request_fifo_depth, kRequestBits);
-    mod.storage.assign(size_t(mapper_.slots_per_module()) * kBurstWords, 0);  // padding reads 0
     mod.banks.resize(config_.banks);
     mod.ret.resize(config_.return_depth);
     if (config_.t_refi) mod.next_refresh = config_.t_refi;
   }
-  // Load the volume the way the host would: every burst written to its place.
+  // Load the volume the way the host would: every burst written (padding reads 0).
+  storage_.assign(size_t(mapper_.bursts()) * kBurstWords, 0);
   for (uint32_t b = 0; b < mapper_.bursts(); ++b) {
-    const BurstLocation l = mapper_.location(b);
     const BurstVoxels v = mapper_.voxels_of(b);
-    uint16_t* words = &modules_[l.module].storage[size_t(mapper_.slot(l)) * kBurstWords];
+    uint16_t* words = &storage_[size_t(b) * kBurstWords];
     for (unsigned w = 0; w < kBurstWords; ++w)
       if (v.valid >> w & 1) words[w] = volume.at(v.at[w].x, v.at[w].y, v.at[w].z);
   }
@@ -93,7 +92,7 @@ void VoxelMemory::accept(unsigned m) {
                         std::to_string(l.module) + " but was requested from module " + std::to_string(m) +
                         " at cycle " + std::to_string(clock_->now));
   mod.queue[(mod.q_head + mod.q_count++) % kQueueSlots] =
-      Pending{r.tag, clock_->now, r.burst, mapper_.slot(l), l.row, l.bank, false};
+      Pending{r.tag, clock_->now, r.burst, l.row, l.bank, false};
   mod.wake = 0;
 }
 
@@ -125,9 +124,9 @@ void VoxelMemory::module_cycle(Module& mod, uint64_t now) {
       ++(head.activated ? mod.n.row_misses : mod.n.row_hits);
       unsigned r = mod.r_head + mod.r_count++;
       if (r >= config_.return_depth) r -= config_.return_depth;
-      mod.ret[r] = InFlight{head.tag, head.accepted, now + read_to_done_, head.burst, head.slot};
+      mod.ret[r] = InFlight{head.tag, head.accepted, now + read_to_done_, head.burst};
       // The data are wanted tCL + burst cycles from now: fetch the host's copy meanwhile.
-      __builtin_prefetch(&mod.storage[size_t(head.slot) * kBurstWords]);
+      __builtin_prefetch(&storage_[size_t(head.burst) * kBurstWords]);
       mod.q_head = (mod.q_head + 1) % kQueueSlots;
       --mod.q_count;
       mod.wake = now + 1;
@@ -206,11 +205,11 @@ void VoxelMemory::refresh_step(Module& mod, uint64_t now) {
   mod.wake = now + 1;
 }
 
-void VoxelMemory::respond(Module& mod, uint64_t tag, uint32_t burst, uint32_t slot, uint64_t accepted) {
+void VoxelMemory::respond(Module& mod, uint64_t tag, uint32_t burst, uint64_t accepted) {
   BurstResponse r;
   r.tag = tag;
   r.burst = burst;
-  std::memcpy(r.words.data(), &mod.storage[size_t(slot) * kBurstWords], sizeof r.words);
+  std::memcpy(r.words.data(), &storage_[size_t(burst) * kBurstWords], sizeof r.words);
   response_.push(r);
   const uint64_t latency = clock_->now + 1 - accepted;  // visible to the consumer next cycle
   latency_sum_ += latency;
@@ -227,7 +226,7 @@ void VoxelMemory::deliver() {
     Module& mod = modules_[m];
     while (mod.r_count && mod.ret[mod.r_head].done < mem_now_ && response_.can_push()) {
       const InFlight& f = mod.ret[mod.r_head];
-      respond(mod, f.tag, f.burst, f.slot, f.accepted);
+      respond(mod, f.tag, f.burst, f.accepted);
       if (++mod.r_head == config_.return_depth) mod.r_head = 0;
       --mod.r_count;
       mod.wake = 0;  // a return slot is free: a READ may issue
@@ -247,7 +246,7 @@ void VoxelMemory::tick_ideal(bool stalled) {
     accept(m);
     const Pending& p = mod.queue[mod.q_head];
     mod.q_count = 0;
-    respond(mod, p.tag, p.burst, p.slot, p.accepted);
+    respond(mod, p.tag, p.burst, p.accepted);
     ++mod.n.busy;
   }
 }

@@ -102,16 +102,15 @@ class VoxelMemory {
   };
   struct Pending {  // accepted, READ not yet issued
     uint64_t tag, accepted;  // accepted: pipeline cycle
-    uint32_t burst, slot, row, bank;
+    uint32_t burst, row, bank;
     bool activated;  // an ACTIVATE was issued for it: a row miss
   };
   struct InFlight {  // READ issued; data complete at memory cycle `done`
     uint64_t tag, accepted, done;
-    uint32_t burst, slot;
+    uint32_t burst;
   };
   struct Module {
     std::unique_ptr<sim::Fifo<BurstRequest>> requests;
-    std::vector<uint16_t> storage;  // slot s holds words [8s, 8s+8)
     std::vector<Bank> banks;
     std::array<Pending, kQueueSlots> queue;
     unsigned q_head = 0, q_count = 0;
@@ -130,13 +129,18 @@ class VoxelMemory {
   void refresh_step(Module& mod, uint64_t now);
   void deliver();
   void tick_ideal(bool stalled);
-  void respond(Module& mod, uint64_t tag, uint32_t burst, uint32_t slot, uint64_t accepted);
+  void respond(Module& mod, uint64_t tag, uint32_t burst, uint64_t accepted);
 
   const sim::Clock* clock_;
   SdramConfig config_;
   std::string name_;
   VoxelMapper mapper_;
   std::vector<Module> modules_;
+  // What the SDRAM holds, by burst id: burst b's words at [8b, 8b+8), padding 0.
+  // The host's copy is the size of the volume whatever the organisation (by
+  // address, 64 modules x 32 banks x 64 KiB rows took 256 MiB for an 8^3
+  // volume); where each burst lives is the mapper's, and only the timing uses it.
+  std::vector<uint16_t> storage_;
   sim::Fifo<BurstResponse> response_;
   std::optional<sim::StallInjector> stall_;
 
