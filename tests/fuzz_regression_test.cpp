@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "tests/fuzz/harness.h"
+#include "tests/fuzz/harness_hw.h"
 
 // In a sanitizer build: ignore the Teem leaks the NRRD inputs replay
 // (harness.h kLsanSuppressions); a plain build never calls these.
@@ -62,6 +63,7 @@ TEST(FuzzRegression, Nrrd) { replay_all("fuzz_nrrd", vpsim::fuzz::nrrd); }
 TEST(FuzzRegression, Raw) { replay_all("fuzz_raw", vpsim::fuzz::raw); }
 TEST(FuzzRegression, VolumeSpec) { replay_all("fuzz_volume_spec", vpsim::fuzz::volume_spec); }
 TEST(FuzzRegression, Scene) { replay_all("fuzz_scene", vpsim::fuzz::scene); }
+TEST(FuzzRegression, HwConfig) { replay_all("fuzz_hw_config", vpsim::fuzz::hw_config); }
 
 // The Teem hazards that vpsim validates before Teem sees a header
 // (golden/volume_nrrd.cpp): each is refused with an InputError naming it.

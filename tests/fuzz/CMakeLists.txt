@@ -21,3 +21,7 @@ vpsim_fuzzer(fuzz_nrrd)
 vpsim_fuzzer(fuzz_raw)
 vpsim_fuzzer(fuzz_volume_spec)
 vpsim_fuzzer(fuzz_scene toml_impl.cpp)
+# The hardware config: parse, round trip, validate, VoxelMemory and the chip
+# on a tiny volume (harness_hw.h); toml++ instrumented as for fuzz_scene.
+vpsim_fuzzer(fuzz_hw_config toml_impl.cpp)
+target_link_libraries(fuzz_hw_config PRIVATE vpsim_hwmodel)

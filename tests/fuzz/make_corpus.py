@@ -192,12 +192,48 @@ def seeds_scene():
         "\0volume.source=builtin:noise?n=8\0view.zoom=2\0crop.enabled=true\0view.background=[0,0,0.2]")
 
 
+# ---------------------------------------------------------------- hardware configs
+
+
+def seeds_hw_config():
+    shutil.copy(os.path.join(root, "hwmodel", "presets", "vp500.toml"),
+                os.path.join(corpus, "fuzz_hw_config", "vp500.toml"))
+    put("fuzz_hw_config", "empty.toml", "")
+    # Every key, as hw_config_to_toml writes it (the defaults, linear layout).
+    put("fuzz_hw_config", "resolved_linear.toml",
+        "pipelines = 4\nslice_slots = 0\nlink_fifo_depth = 4\ninterpolation_latency = 2\ngradient_latency = 2\n"
+        "shading_latency = 4\ncompositing_latency = 2\nwatchdog_cycles = 200000\nstall_rate = 0.0\nseed = 1\n\n"
+        "[memory]\nlayout = \"linear\"\nmodules = 4\nbanks = 4\nrow_bytes = 1024\nbus_bits = 16\nburst_length = 8\n"
+        "word_bits = 16\nmodule_mbytes = 32\nddr = false\nt_rcd = 3\nt_cl = 3\nt_rp = 3\nt_ras = 6\nt_rc = 9\n"
+        "t_rrd = 2\nt_ccd = 1\nt_rfc = 9\nt_refi = 1039\nmem_clock_mhz = 133.0\npipeline_clock_mhz = 125.0\n"
+        "request_fifo_depth = 4\nqueue_depth = 4\nreturn_depth = 4\nresponse_fifo_depth = 16\nideal = false\n")
+    # Blocked layout, 8-bit words on an 8-bit DDR bus, 16 pipelines, stalls.
+    put("fuzz_hw_config", "blocked_ddr8.toml",
+        "pipelines = 16\nslice_slots = 6\nlink_fifo_depth = 2\nstall_rate = 0.25\nseed = 7\n"
+        "[memory]\nlayout = 'blocked'\nword_bits = 8\nbus_bits = 8\nburst_length = 8\nddr = true\n"
+        "modules = 2\nbanks = 8\nrow_bytes = 512\nmem_clock_mhz = 266.0\nqueue_depth = 16\n")
+    # Ideal memory, one pipeline, inline table, no refresh.
+    put("fuzz_hw_config", "ideal_inline",
+        "pipelines = 1\nmemory = { layout = \"skewed\", ideal = true, t_refi = 0 }\n")
+    # The preset's text plus overrides (NUL-separated, as -H gives them).
+    put("fuzz_hw_config", "overrides",
+        "pipelines = 2\n[memory]\nlayout = \"skewed\"\n"
+        "\0memory.layout=linear\0memory.t_cl=4\0stall_rate=0.1\0memory.mem_clock_mhz=100")
+    put("fuzz_hw_config", "overrides_wide_bus",
+        "\0memory.bus_bits=64\0memory.burst_length=2\0memory.ddr=true\0memory.modules=8")
+    put("fuzz_hw_config", "overrides_timing",
+        "watchdog_cycles = 1000\n"
+        "\0memory.t_rc=12\0memory.t_ras = 8\0 memory.t_refi=200\0memory = {t_rfc = 20, return_depth = 1}")
+
+
 if __name__ == "__main__":
     if os.path.isdir(corpus):
         shutil.rmtree(corpus)
     os.makedirs(os.path.join(corpus, "fuzz_scene"))
+    os.makedirs(os.path.join(corpus, "fuzz_hw_config"))
     seeds_nifti()
     seeds_nrrd()
     seeds_raw()
     seeds_spec()
     seeds_scene()
+    seeds_hw_config()
