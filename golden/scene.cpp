@@ -26,6 +26,7 @@
 #include <utility>
 
 #include "errors.h"
+#include "file_kind.h"
 #include "toml_text.h"
 
 namespace vpsim {
@@ -761,6 +762,8 @@ Scene parse_scene(const std::string& toml_text, const std::string& origin,
 Scene load_scene_file(const std::string& path, const std::vector<std::string>& overrides) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) fail_input(path + ": is a directory, not a scene file");
+  if (const std::string kind = special_file_kind(path); !kind.empty())
+    fail_input(path + ": is " + kind + ", not a regular file (scenes are read from files only)");
   std::ifstream in(path, std::ios::binary);
   if (!in) fail_input(path + ": cannot open scene file: " + std::strerror(errno));
   std::ostringstream text;

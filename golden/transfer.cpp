@@ -11,6 +11,7 @@
 #include <tbb/parallel_for.h>
 
 #include "golden/errors.h"
+#include "golden/file_kind.h"
 
 namespace vpsim {
 
@@ -92,6 +93,8 @@ std::vector<std::array<double, 4>> sample_tf(const std::vector<TfPoint>& points,
 }
 
 std::vector<std::array<double, 4>> read_tf_table_file(const std::string& path, int size) {
+  if (const std::string kind = special_file_kind(path); !kind.empty())
+    fail_input(path + ": is " + kind + ", not a regular table file");
   std::ifstream in(path);
   if (!in) fail_input(path + ": cannot open table file");
   std::vector<std::array<double, 4>> rows;

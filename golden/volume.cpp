@@ -16,6 +16,7 @@
 
 #include "golden/builtin.h"
 #include "golden/errors.h"
+#include "golden/file_kind.h"
 #include "golden/volume_readers.h"
 
 namespace vpsim {
@@ -407,6 +408,9 @@ void check_readable(const std::string& spec, const std::string& path) {
   auto st = std::filesystem::status(path, ec);
   if (!std::filesystem::exists(st)) fail_volume(spec, "file not found");
   if (std::filesystem::is_directory(st)) fail_volume(spec, "is a directory, not a volume file");
+  // Before opening: a FIFO would block the open, a device never end.
+  if (const std::string kind = special_file_kind(path); !kind.empty())
+    fail_volume(spec, "is " + kind + ", not a regular file (volumes are read from files only)");
   if (!std::ifstream(path, std::ios::binary)) fail_volume(spec, "file cannot be opened for reading");
 }
 

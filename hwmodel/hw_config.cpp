@@ -9,6 +9,7 @@
 #include <sstream>
 #include <string_view>
 
+#include "golden/file_kind.h"
 #include "golden/toml_text.h"
 #include "hwmodel/config_error.h"
 #include "hwmodel/hw_config.h"
@@ -211,6 +212,8 @@ HwConfig load_hw_config(const std::string& preset_or_file, const std::vector<std
   std::string path = preset_or_file;
   if (path.find('/') == std::string::npos && path.find(".toml") == std::string::npos)
     path = std::string(VPSIM_PRESET_DIR) + "/" + path + ".toml";
+  if (const std::string kind = special_file_kind(path); !kind.empty())
+    throw ConfigError("--hw", path + " is " + kind + ", not a regular file");
   std::ifstream in(path);
   if (!in) throw ConfigError("--hw", "cannot read " + path + " (a preset name from hwmodel/presets/ or a TOML file)");
   std::ostringstream s;

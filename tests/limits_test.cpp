@@ -7,10 +7,12 @@
 #include <fcntl.h>
 #include <nifti1_io.h>
 #include <sys/resource.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -112,8 +114,10 @@ struct RunResult {
   long max_rss_kb = 0;  // the child's peak resident set
 };
 
-// Runs vpsim in `cwd`; stdout is dropped, stderr kept.
-RunResult run_vpsim(const fs::path& cwd, std::vector<std::string> args) {
+// Runs vpsim in `cwd`; stdout is dropped, stderr kept. With `timeout_s`,
+// the child is killed by SIGALRM after that many seconds (code -1), so a
+// run that blocks cannot hang the test.
+RunResult run_vpsim(const fs::path& cwd, std::vector<std::string> args, unsigned timeout_s = 0) {
   args.insert(args.begin(), VPSIM_BINARY);
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
@@ -127,6 +131,7 @@ RunResult run_vpsim(const fs::path& cwd, std::vector<std::string> args) {
     if (devnull < 0 || e < 0 || chdir(dir.c_str()) != 0) _exit(127);
     dup2(devnull, 1);
     dup2(e, 2);
+    if (timeout_s) alarm(timeout_s);  // survives exec; SIGALRM's default action ends the process
     execv(argv[0], argv.data());
     _exit(127);
   }
@@ -805,6 +810,45 @@ TEST_F(LimitsFiles, CommandExits2OnEveryKindOfBadValue) {
     EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
     EXPECT_FALSE(fs::exists(dir_ / "out")) << c[1];
   }
+}
+
+// A FIFO would block the open until a writer came (and a device may never
+// end): every file vpsim reads is refused, naming the path and what it is,
+// before it is opened. Through the command with a 20 s alarm, so a
+// regression fails instead of hanging the suite.
+TEST_F(LimitsFiles, SpecialFilesAreRefusedBeforeOpening) {
+  for (const char* name : {"fifo.nii", "fifo.raw", "fifo.toml", "table.txt", "hw.toml"})
+    ASSERT_EQ(mkfifo(path(name).c_str(), 0600), 0) << name << ": " << std::strerror(errno);
+  struct Case {
+    std::vector<std::string> args;
+    std::string named;
+  };
+  const std::vector<std::string> small = {"-p", "view.width=16", "-p", "view.height=16", "--out", "out"};
+  const Case cases[] = {
+      {{"golden", "--volume", path("fifo.nii")}, "fifo.nii: is a FIFO (named pipe), not a regular file"},
+      {{"golden", "--volume", path("fifo.raw") + "?dims=2x2x2&type=uint8"}, "fifo.raw?dims=2x2x2&type=uint8: is a FIFO"},
+      {{"golden", "--scene", path("fifo.toml")}, "fifo.toml: is a FIFO (named pipe), not a regular file"},
+      {{"golden", "--volume", "builtin:sphere?n=8", "-p", "classification.table_file=\"" + path("table.txt") + "\""},
+       "table.txt: is a FIFO (named pipe)"},
+      {{"run", "--volume", "builtin:sphere?n=8", "--hw", path("hw.toml")}, "hw.toml is a FIFO (named pipe)"},
+      {{"golden", "--volume", "/dev/null?dims=2x2x2&type=uint8"}, "/dev/null?dims=2x2x2&type=uint8: is a character device"},
+  };
+  for (const Case& c : cases) {
+    std::vector<std::string> args = c.args;
+    args.insert(args.end(), small.begin(), small.end());
+    const RunResult r = run_vpsim(dir_, args, 20);
+    EXPECT_EQ(r.code, 2) << join(c.args) << ": " << (r.code == -1 ? "killed (blocked?)" : r.err);
+    EXPECT_EQ(r.err.rfind("vpsim: error: ", 0), 0u) << r.err;
+    EXPECT_NE(r.err.find(c.named), std::string::npos) << join(c.args) << ": " << r.err;
+    EXPECT_LT(r.seconds, 10) << join(c.args);
+    EXPECT_FALSE(fs::exists(dir_ / "out")) << join(c.args);
+  }
+  // In process, where no open can block: a device, and directories (the
+  // other readers refuse them with their own message, tested elsewhere).
+  expect_input_error([] { load_volume("/dev/zero?dims=2x2x2&type=uint8"); }, {"/dev/zero", "character device"},
+                     "/dev/zero");
+  expect_input_error([] { load_volume("/dev/null.nrrd"); }, {"/dev/null.nrrd", "file not found"}, "no file");
+  expect_input_error([&] { read_tf_table_file(dir_.string(), 256); }, {dir_.string(), "a directory"}, "table dir");
 }
 
 }  // namespace
