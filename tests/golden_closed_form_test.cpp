@@ -19,10 +19,7 @@ namespace {
 
 using arith::kOne;
 
-Vec3d normalized(Vec3d v) {
-  const double l = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-  return {v[0] / l, v[1] / l, v[2] / l};
-}
+using test::normalized;
 
 // Views: exactly along each axis (both signs), then oblique ones.
 std::vector<Vec3d> test_directions(int oblique, unsigned seed) {
@@ -566,25 +563,10 @@ TEST(GoldenClosedForm, ClipPlanesRemoveExactlyTheClippedSamples) {
 }
 
 // Falloff: each sample's opacity (and so its associated colour) is scaled by
-// the product over planes of 1 - beyond / falloff, clamped to [0, 1]; with a
-// constant TF a ray's opacity is then 1 - prod(1 - w_i a').
-double clip_weight(const std::vector<ClipPlane>& planes, const Volume& vol, const std::array<double, 3>& x) {
-  double w = 1;
-  for (const ClipPlane& c : planes) {
-    const Vec3d n = normalized(c.normal);
-    double d = 0;
-    for (int a = 0; a < 3; ++a) d += n[a] * (x[a] - (vol.dims[a] - 1) / 2.0) * vol.spacing[a];
-    const double lo = c.distance, hi = c.thickness ? lo + *c.thickness : lo;
-    double beyond = 0;
-    if (c.thickness)
-      beyond = c.keep == ClipKeep::Inside ? std::max({lo - d, d - hi, 0.0})
-                                          : (d <= lo || d >= hi ? 0 : std::min(d - lo, hi - d));
-    else
-      beyond = std::max(0.0, c.keep == ClipKeep::Inside ? lo - d : d - lo);
-    w *= std::clamp(1 - beyond / c.falloff, 0.0, 1.0);
-  }
-  return w;
-}
+// the product over planes of 1 - beyond / falloff, clamped to [0, 1]
+// (test::clip_weight); with a constant TF a ray's opacity is then
+// 1 - prod(1 - w_i a').
+using test::clip_weight;
 
 TEST(GoldenClosedForm, ClipFalloffWeightsOpacity) {
   const Volume vol = load_volume("builtin:constant?dims=14x12x16&bits=8&spacing=1,1.25,0.8");

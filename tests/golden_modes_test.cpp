@@ -23,10 +23,7 @@ namespace {
 
 using arith::kOne;
 
-Vec3d normalized(Vec3d v) {
-  const double l = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-  return {v[0] / l, v[1] / l, v[2] / l};
-}
+using test::normalized;
 
 // Oblique views with principal axes +z, -x, +y, -z (in that order).
 const std::vector<Vec3d> kOblique = {normalized({0.3, -0.5, 0.8}), normalized({-0.8, 0.35, 0.3}),
@@ -771,24 +768,8 @@ TEST(Supersampling, NearestNeedsOneAndEightWorks) {
 // clip weights, so with a constant TF a ray has A = 1 - prod(1 - w α') over
 // its crop-kept samples. Catches: crop ignored when clip planes are set (or
 // the reverse), clip weights applied to cropped samples, weights of two
-// planes not multiplied.
-double clip_weight(const std::vector<ClipPlane>& planes, const Volume& vol, const std::array<double, 3>& x) {
-  double w = 1;
-  for (const ClipPlane& c : planes) {
-    const Vec3d n = normalized(c.normal);
-    double d = 0;
-    for (int a = 0; a < 3; ++a) d += n[a] * (x[a] - (vol.dims[a] - 1) / 2.0) * vol.spacing[a];
-    const double lo = c.distance, hi = c.thickness ? lo + *c.thickness : lo;
-    double beyond = 0;
-    if (c.thickness)
-      beyond = c.keep == ClipKeep::Inside ? std::max({lo - d, d - hi, 0.0})
-                                          : (d <= lo || d >= hi ? 0 : std::min(d - lo, hi - d));
-    else
-      beyond = std::max(0.0, c.keep == ClipKeep::Inside ? lo - d : d - lo);
-    w *= std::clamp(1 - beyond / c.falloff, 0.0, 1.0);
-  }
-  return w;
-}
+// planes not multiplied. The weights: test::clip_weight.
+using test::clip_weight;
 
 TEST(CropAndClip, CropSelectsAndClipWeightsMultiply) {
   const Volume vol = load_volume("builtin:constant?dims=14x12x16&bits=8&spacing=1,1.25,0.8");

@@ -78,6 +78,37 @@ inline std::vector<Rgb> rgb_of(const Image& image) {
   return out;
 }
 
+// v / |v|, in double.
+inline Vec3d normalized(Vec3d v) {
+  const double l = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+  return {v[0] / l, v[1] / l, v[2] / l};
+}
+
+// The clip weight of a sample at voxel coordinates x, computed here
+// independently of the golden (docs/scene.md "clip"): the product over the
+// planes of 1 - beyond / falloff, clamped to [0, 1], where beyond is how far
+// (mm, from the volume's centre along the unit normal) the sample lies past
+// what the plane keeps: below `distance` (keep inside, no thickness), above
+// it (keep outside), outside the slab [distance, distance + thickness] (keep
+// inside) or inside it (keep outside, the distance to its nearer face).
+inline double clip_weight(const std::vector<ClipPlane>& planes, const Volume& vol, const std::array<double, 3>& x) {
+  double w = 1;
+  for (const ClipPlane& c : planes) {
+    const Vec3d n = normalized(c.normal);
+    double d = 0;
+    for (int a = 0; a < 3; ++a) d += n[a] * (x[a] - (vol.dims[a] - 1) / 2.0) * vol.spacing[a];
+    const double lo = c.distance, hi = c.thickness ? lo + *c.thickness : lo;
+    double beyond = 0;
+    if (c.thickness)
+      beyond = c.keep == ClipKeep::Inside ? std::max({lo - d, d - hi, 0.0})
+                                          : (d <= lo || d >= hi ? 0 : std::min(d - lo, hi - d));
+    else
+      beyond = std::max(0.0, c.keep == ClipKeep::Inside ? lo - d : d - lo);
+    w *= std::clamp(1 - beyond / c.falloff, 0.0, 1.0);
+  }
+  return w;
+}
+
 // PSNR = 20 log10(1 / RMS) over the RGB channels of two equal-sized images.
 inline double psnr(const std::vector<Rgb>& a, const std::vector<Rgb>& b) {
   if (a.size() != b.size() || a.empty()) return -1e9;
