@@ -270,12 +270,14 @@ inline void parse_and_check(const std::string& text, const std::vector<std::stri
   if (verbose()) std::fprintf(stderr, "vpsim fuzz: scene ok (%zu overrides), round trip ok\n", overrides.size());
 }
 
-// fuzz_scene: the bytes as TOML text; then, if they hold NUL bytes, the part
-// before the first NUL as the text and up to 4 further NUL-separated parts
-// as "-p" overrides.
-inline void scene(const uint8_t* data, size_t size) {
+// The input of a text-and-overrides harness (fuzz_scene, fuzz_hw_config):
+// parse(text, overrides) with the bytes as the text and no overrides; then,
+// if they hold NUL bytes, with the part before the first NUL as the text
+// and up to 4 further NUL-separated parts as the overrides.
+template <class F>
+void text_and_overrides(const uint8_t* data, size_t size, F parse) {
   const std::string all(reinterpret_cast<const char*>(data), size);
-  parse_and_check(all, {});
+  parse(all, std::vector<std::string>{});
   size_t nul = all.find('\0');
   if (nul == std::string::npos) return;
   std::vector<std::string> overrides;
@@ -285,8 +287,11 @@ inline void scene(const uint8_t* data, size_t size) {
     if (e == std::string::npos) break;
     b = e + 1;
   }
-  parse_and_check(all.substr(0, nul), overrides);
+  parse(all.substr(0, nul), overrides);
 }
+
+// fuzz_scene: TOML text and "-p" overrides (text_and_overrides).
+inline void scene(const uint8_t* data, size_t size) { text_and_overrides(data, size, parse_and_check); }
 
 // ---------------------------------------------------------------- leaks
 

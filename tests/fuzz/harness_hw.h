@@ -114,22 +114,8 @@ inline void parse_hw_and_check(const std::string& text, const std::vector<std::s
   check_hw_config(c);
 }
 
-// fuzz_hw_config: the bytes as TOML text; then, if they hold NUL bytes, the
-// part before the first NUL as the text and up to 4 further NUL-separated
-// parts as "-H key=value" overrides (as fuzz_scene splits its input).
-inline void hw_config(const uint8_t* data, size_t size) {
-  const std::string all(reinterpret_cast<const char*>(data), size);
-  parse_hw_and_check(all, {});
-  size_t nul = all.find('\0');
-  if (nul == std::string::npos) return;
-  std::vector<std::string> overrides;
-  for (size_t b = nul + 1; overrides.size() < 4;) {
-    size_t e = all.find('\0', b);
-    overrides.push_back(all.substr(b, e == std::string::npos ? std::string::npos : e - b));
-    if (e == std::string::npos) break;
-    b = e + 1;
-  }
-  parse_hw_and_check(all.substr(0, nul), overrides);
-}
+// fuzz_hw_config: TOML text and "-H key=value" overrides, split as
+// fuzz_scene splits its input (harness.h text_and_overrides).
+inline void hw_config(const uint8_t* data, size_t size) { text_and_overrides(data, size, parse_hw_and_check); }
 
 }  // namespace vpsim::fuzz
