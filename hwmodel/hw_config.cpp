@@ -6,6 +6,7 @@
 #include <fstream>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <string_view>
 
@@ -28,8 +29,11 @@ template <class T>
 Key integer(std::string name, T& field) {
   return {name,
           [&field, name](const toml::node& n, const std::string& where) {
-            const auto v = n.value<int64_t>();
-            if (!n.is_integer() || !v) throw ConfigError(name, where + "expected an integer");
+            // Only an integer node is asked for its value: toml++ converts a
+            // float to int64 unchecked (-7.9863e34: undefined behaviour,
+            // found by fuzz_hw_config).
+            const auto v = n.is_integer() ? n.value<int64_t>() : std::nullopt;
+            if (!v) throw ConfigError(name, where + "expected an integer");
             if (*v < 0) throw ConfigError(name, where + "must not be negative, got " + std::to_string(*v));
             // Never wrapped into range: 2^32 + 4 is not 4.
             if (uint64_t(*v) > uint64_t(std::numeric_limits<T>::max()))
@@ -43,8 +47,8 @@ Key integer(std::string name, T& field) {
 Key real(std::string name, double& field) {
   return {name,
           [&field, name](const toml::node& n, const std::string& where) {
-            const auto v = n.value<double>();
-            if (!(n.is_floating_point() || n.is_integer()) || !v || !std::isfinite(*v))
+            const auto v = n.is_floating_point() || n.is_integer() ? n.value<double>() : std::nullopt;
+            if (!v || !std::isfinite(*v))
               throw ConfigError(name, where + "expected a finite number");
             field = *v;
           },

@@ -245,6 +245,9 @@ TEST(HwConfigText, IntegersAreNeverWrappedIntoRange) {
   EXPECT_NE(config_error_of("", {"memory.t_refi=4294967296"}).find("is too large (at most 4294967295)"),
             std::string::npos);
   EXPECT_NE(config_error_of("", {"memory.banks=-4"}).find("must not be negative"), std::string::npos);
+  // A float is not converted (toml++ would, with undefined behaviour past int64).
+  EXPECT_EQ(config_error_of("watchdog_cycles = -79863e30\n"), "watchdog_cycles: hw.toml: expected an integer");
+  EXPECT_EQ(config_error_of("", {"pipelines=4.0"}), "pipelines: override \"pipelines=4.0\": expected an integer");
   EXPECT_NE(config_error_of("", {"watchdog_cycles=9223372036854775808"}).find("watchdog_cycles"), std::string::npos);
   EXPECT_EQ(hw::parse_hw_config("watchdog_cycles = 9223372036854775807\n", "hw.toml").watchdog_cycles,
             uint64_t(9223372036854775807));
