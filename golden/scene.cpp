@@ -26,6 +26,8 @@
 #include <utility>
 
 #include "errors.h"
+#include "file_kind.h"
+#include "toml_text.h"
 
 namespace vpsim {
 
@@ -643,149 +645,6 @@ Scene read_scene(Context& cx, const toml::table& root) {
   return s;
 }
 
-// ------------------------------------------------------------ text toml++ may see
-
-// toml++ 3.3.0 (Debian 12's) decides whether a non-ASCII code point is
-// whitespace through a lookup that reaches TOML_UNREACHABLE
-// (__builtin_unreachable) for most code points below U+0500 and some
-// others: undefined behaviour (upstream marzer/tomlplusplus#190 and #295).
-// Found by fuzzing (docs/reliability.md "Fuzzing"). It asks only outside
-// strings and comments, after a backslash in a multi-line basic string, and
-// for the first characters after a line-ending backslash there. So before
-// toml++ sees a text: a non-ASCII character outside strings and comments
-// (never valid TOML) and a backslash before one in a """ string (an invalid
-// escape) are syntax errors reported here, and a non-ASCII character that
-// ends the whitespace after a line-ending backslash (valid TOML) is passed on
-// as its \uXXXX escape, which denotes the same string.
-struct TomlTextError {
-  size_t line = 0, column = 0;
-  std::string what;
-};
-
-// The length of the UTF-8 sequence at s[i] and its code point; 0 if it is
-// not valid (strictly: no overlong form, no surrogate, at most U+10FFFF).
-size_t utf8_at(std::string_view s, size_t i, uint32_t& cp) {
-  const unsigned char b = static_cast<unsigned char>(s[i]);
-  const size_t n = b < 0x80 ? 1 : b >= 0xC2 && b <= 0xDF ? 2 : b >= 0xE0 && b <= 0xEF ? 3 : b >= 0xF0 && b <= 0xF4 ? 4 : 0;
-  if (n == 0 || i + n > s.size()) return 0;
-  cp = n == 1 ? b : n == 2 ? b & 0x1Fu : n == 3 ? b & 0x0Fu : b & 0x07u;
-  for (size_t k = 1; k < n; ++k) {
-    const unsigned char t = static_cast<unsigned char>(s[i + k]);
-    if ((t & 0xC0) != 0x80) return 0;
-    cp = cp << 6 | (t & 0x3Fu);
-  }
-  static constexpr uint32_t kMin[] = {0, 0, 0x80, 0x800, 0x10000};
-  if (cp < kMin[n] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return 0;
-  return n;
-}
-
-bool valid_utf8(std::string_view s) {
-  uint32_t cp = 0;
-  for (size_t i = 0, n = 0; i < s.size(); i += n)
-    if ((n = utf8_at(s, i, cp)) == 0) return false;
-  return true;
-}
-
-std::string toml_safe_text(std::string_view s) {
-  enum class In { Normal, Comment, Basic, Literal, MlBasic, MlLiteral } in = In::Normal;
-  std::string out;
-  out.reserve(s.size());
-  size_t i = 0, line = 1, line_start = 0;
-  bool trimming = false;  // in the whitespace after a line-ending backslash
-  auto fail = [&](size_t at, const std::string& what) {
-    size_t column = 1;
-    for (size_t k = line_start; k < at; ++k) column += (static_cast<unsigned char>(s[k]) & 0xC0) != 0x80;
-    throw TomlTextError{line, column, what};
-  };
-  auto run = [&](char q) {  // quotes in a row from i
-    size_t k = i;
-    while (k < s.size() && s[k] == q) ++k;
-    return k - i;
-  };
-  auto copy = [&](size_t n) {
-    out.append(s.substr(i, n));
-    i += n;
-  };
-  if (s.substr(0, 3) == "\xEF\xBB\xBF") copy(3);  // a byte-order mark, which toml++ skips
-  while (i < s.size()) {
-    const char c = s[i];
-    const bool ascii = static_cast<unsigned char>(c) < 0x80;
-    if (c == '\n') {
-      copy(1);
-      ++line;
-      line_start = i;
-      if (in == In::Comment || in == In::Basic || in == In::Literal) in = In::Normal;
-      continue;
-    }
-    switch (in) {
-      case In::Normal:
-        if (!ascii) fail(i, "non-ASCII character outside a string or comment");
-        if (c == '#') {
-          in = In::Comment;
-        } else if (c == '"' || c == '\'') {
-          const bool ml = run(c) >= 3;
-          in = c == '"' ? (ml ? In::MlBasic : In::Basic) : (ml ? In::MlLiteral : In::Literal);
-          copy(ml ? 3 : 1);
-          continue;
-        }
-        break;
-      case In::Comment:
-        break;
-      case In::Basic:
-        if (c == '\\' && i + 1 < s.size() && s[i + 1] != '\n') {
-          copy(2);
-          continue;
-        }
-        if (c == '"') in = In::Normal;
-        break;
-      case In::Literal:
-        if (c == '\'') in = In::Normal;
-        break;
-      case In::MlLiteral:
-        if (c == '\'' && run(c) >= 3) {
-          copy(run(c));
-          in = In::Normal;
-          continue;
-        }
-        break;
-      case In::MlBasic:
-        if (trimming && (c == ' ' || c == '\t' || c == '\r')) break;
-        if (trimming && !ascii) {
-          uint32_t cp = 0;
-          const size_t n = utf8_at(s, i, cp);
-          if (n == 0) fail(i, "invalid UTF-8");
-          char esc[16];
-          std::snprintf(esc, sizeof esc, cp > 0xFFFF ? "\\U%08X" : "\\u%04X", unsigned(cp));
-          out += esc;
-          i += n;
-          trimming = false;
-          continue;
-        }
-        trimming = false;
-        if (c == '\\' && i + 1 < s.size()) {
-          const char d = s[i + 1];
-          if (static_cast<unsigned char>(d) >= 0x80)
-            fail(i, "invalid escape sequence: a backslash before a non-ASCII character");
-          if (d == ' ' || d == '\t' || d == '\r' || d == '\n') {
-            trimming = true;
-            copy(1);
-          } else {
-            copy(2);
-          }
-          continue;
-        }
-        if (c == '"' && run(c) >= 3) {
-          copy(run(c));
-          in = In::Normal;
-          continue;
-        }
-        break;
-    }
-    copy(1);
-  }
-  return out;
-}
-
 // ------------------------------------------------------------ overrides
 
 std::string trim(std::string_view s) {
@@ -903,6 +762,8 @@ Scene parse_scene(const std::string& toml_text, const std::string& origin,
 Scene load_scene_file(const std::string& path, const std::vector<std::string>& overrides) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) fail_input(path + ": is a directory, not a scene file");
+  if (const std::string kind = special_file_kind(path); !kind.empty())
+    fail_input(path + ": is " + kind + ", not a regular file (scenes are read from files only)");
   std::ifstream in(path, std::ios::binary);
   if (!in) fail_input(path + ": cannot open scene file: " + std::strerror(errno));
   std::ostringstream text;

@@ -1,10 +1,13 @@
 // The hardware model's base plane equals the golden's in every bit.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <random>
 #include <sstream>
+#include <typeinfo>
 
 #include "golden/builtin.h"
 #include "golden/frame.h"
@@ -12,6 +15,7 @@
 #include "golden/scene.h"
 #include "hwmodel/chip.h"
 #include "hwmodel/config_error.h"
+#include "hwmodel/hw_config.h"
 #include "hwmodel/voxel_memory/voxel_mapper.h"
 #include "tests/hw_check.h"
 
@@ -143,6 +147,156 @@ TEST(HwModel, BadConfigurationsAreErrors) {
   EXPECT_THROW(check({"builtin:sphere?n=8", {}, h}), hw::ConfigError);
   EXPECT_THROW(check({"builtin:sphere?n=8", {"sampling.gradient=\"voxel-interpolated\""}, hw::HwConfig{}}),
                InputError);
+}
+
+// ---- the configuration text and its overrides (hwmodel/hw_config.cpp)
+
+// The message of the ConfigError that parse_hw_config throws; fails the test
+// on any other exception (a toml++ parse_error escaped here once) or none.
+std::string config_error_of(const std::string& text, const std::vector<std::string>& overrides = {}) {
+  try {
+    hw::parse_hw_config(text, "hw.toml", overrides);
+  } catch (const hw::ConfigError& e) {
+    return e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "not a ConfigError: " << typeid(e).name() << ": " << e.what();
+    return "";
+  }
+  ADD_FAILURE() << "no error for " << text << " with " << overrides.size() << " overrides";
+  return "";
+}
+
+TEST(HwConfigText, OverridesThatAreNotTomlAreConfigErrorsNamingThem) {
+  // Keys no TOML document can hold; values that broke the old fallback
+  // (the text wrapped in """...""" and parsed again, uncaught).
+  for (const std::string o : {"a b=1", "a]b=1", "[memory]=1", "pipe\nlines=4", "memory.t_cl\n=3", "=4", " =4",
+                              ".pipelines=4", "memory..t_cl=3", "memory.=3", "#x=1", "\"pipelines\"=4",
+                              "memory.layout=x\"\"\"y", "memory.layout=\"\"\"\"\"\"\"", "pipelines=4\\"}) {
+    const std::string msg = config_error_of("", {o});
+    EXPECT_NE(msg.find("override \"" + o + "\""), std::string::npos) << o << ": " << msg;
+  }
+  EXPECT_EQ(config_error_of("", {"pipelines"}), "override \"pipelines\": expected key=value");
+  EXPECT_EQ(config_error_of("", {"memory..t_cl=3"}), "override \"memory..t_cl=3\": empty key or key part before '='");
+  EXPECT_NE(config_error_of("", {"memory.layout=\xff"}).find("memory.layout: override \"memory.layout=\xff\": the value is "
+                                                             "not valid UTF-8"),
+            std::string::npos);
+}
+
+TEST(HwConfigText, AnOverrideSetsItsOwnKeyOnly) {
+  // "x = VALUE" holding more than x is not a TOML value: the text is a
+  // string, which an integer key refuses (it used to set memory.t_cl too).
+  const std::string msg = config_error_of("", {"pipelines=4\nmemory.t_cl=9"});
+  EXPECT_EQ(msg.rfind("pipelines: override", 0), 0u) << msg;
+  EXPECT_NE(msg.find("expected an integer"), std::string::npos) << msg;
+  EXPECT_NE(config_error_of("", {"memory.t_cl=3\n[x]"}).find("memory.t_cl"), std::string::npos);
+  // What overrides may look like: spaces, bare strings, inline tables.
+  const hw::HwConfig c = hw::parse_hw_config("", "hw.toml",
+                                             {" memory . t_cl = 4 ", "memory.layout= linear", "memory={t_rcd=5, ddr=false}",
+                                              "stall_rate=0.25", "memory.layout=\"blocked\""});
+  EXPECT_EQ(c.memory.t_cl, 4u);
+  EXPECT_EQ(c.memory.t_rcd, 5u);
+  EXPECT_EQ(c.memory.layout, hw::VoxelLayout::Blocked);
+  EXPECT_EQ(c.stall_rate, 0.25);
+}
+
+TEST(HwConfigText, IntegersAreNeverWrappedIntoRange) {
+  EXPECT_NE(config_error_of("pipelines = 4294967300\n").find("pipelines: hw.toml: 4294967300 is too large (at most "
+                                                             "2147483647)"),
+            std::string::npos);
+  EXPECT_NE(config_error_of("", {"memory.modules=4294967300"}).find("memory.modules: override"), std::string::npos);
+  EXPECT_NE(config_error_of("", {"memory.t_refi=4294967296"}).find("is too large (at most 4294967295)"),
+            std::string::npos);
+  EXPECT_NE(config_error_of("", {"memory.banks=-4"}).find("must not be negative"), std::string::npos);
+  // A float is not converted (toml++ would, with undefined behaviour past int64).
+  EXPECT_EQ(config_error_of("watchdog_cycles = -79863e30\n"), "watchdog_cycles: hw.toml: expected an integer");
+  EXPECT_EQ(config_error_of("", {"pipelines=4.0"}), "pipelines: override \"pipelines=4.0\": expected an integer");
+  EXPECT_NE(config_error_of("", {"watchdog_cycles=9223372036854775808"}).find("watchdog_cycles"), std::string::npos);
+  EXPECT_EQ(hw::parse_hw_config("watchdog_cycles = 9223372036854775807\n", "hw.toml").watchdog_cycles,
+            uint64_t(9223372036854775807));
+}
+
+TEST(HwConfigText, TextIsCheckedBeforeToml) {
+  // Non-ASCII outside a string: toml++ 3.3.0 would reach TOML_UNREACHABLE
+  // (golden/toml_text.h); here it is a syntax error with line and column.
+  EXPECT_EQ(config_error_of("pipelines = 4\nseed = 1\xc3\x97\n"),
+            "hw.toml: 2:9: non-ASCII character outside a string or comment");
+  EXPECT_NE(config_error_of("", {"seed=1\xc3\x97"}).find("expected an integer"), std::string::npos);
+  EXPECT_EQ(hw::parse_hw_config("# r\xc3\xa9sum\xc3\xa9\npipelines = 8\n", "hw.toml").pipelines, 8);
+}
+
+TEST(HwConfigText, RangesThatWouldHangOrAllocate) {
+  // A clock ratio of 10^8 ran 10^8 memory cycles per pipeline cycle; a
+  // link FIFO of 2^31 groups allocated it.
+  EXPECT_EQ(config_error_of("", {"memory.mem_clock_mhz=100000", "memory.pipeline_clock_mhz=0.001"})
+                .rfind("memory.mem_clock_mhz: ", 0),
+            0u);
+  EXPECT_NE(config_error_of("", {"memory.mem_clock_mhz=7.8"}).find("ratio must be within 1/16 .. 16"), std::string::npos);
+  EXPECT_NO_THROW(hw::parse_hw_config("", "hw.toml", {"memory.mem_clock_mhz=2000"}));  // 16 x 125
+  EXPECT_NE(config_error_of("", {"memory.mem_clock_mhz=2000.001"}).find("memory.mem_clock_mhz"), std::string::npos);
+  EXPECT_EQ(config_error_of("", {"link_fifo_depth=2147483647"}), "link_fifo_depth: must be at most 4096, got 2147483647");
+}
+
+// The watchdog must outlast every legitimate wait: a slow memory clock and a
+// high stall rate with watchdog_cycles = 100 stopped valid runs with an
+// internal error ("no progress").
+TEST(HwConfigText, WatchdogMustOutlastTheLongestWait) {
+  EXPECT_EQ(config_error_of("", {"watchdog_cycles=100", "memory.mem_clock_mhz=7.9"}).rfind("watchdog_cycles: must be >= ", 0),
+            0u);
+  EXPECT_NE(config_error_of("", {"watchdog_cycles=100", "stall_rate=0.99"}).find("watchdog_cycles"), std::string::npos);
+  EXPECT_NE(config_error_of("", {"watchdog_cycles=99", "memory.ideal=true"}).find("must be >= 100"), std::string::npos);
+  EXPECT_NE(config_error_of("", {"memory.t_rc=100000", "memory.t_rfc=100000", "memory.t_refi=300000"})
+                .find("watchdog_cycles: must be >= "),
+            std::string::npos);
+  EXPECT_EQ(hw::HwConfig{}.min_watchdog_cycles(), 110u);  // the preset's timings: 200000 is plenty
+}
+
+// Random memory timings, clocks, depths and stall rates, each run with the
+// smallest watchdog validate() accepts: never a SimError, always bit-exact.
+// VPSIM_WATCHDOG_SEED and VPSIM_WATCHDOG_RUNS draw others (seeds 1-3 x
+// 20000 configs, run once by hand, the same).
+TEST(HwConfigText, TightestWatchdogNeverFiresOnAValidConfig) {
+  const Volume vol = load_volume("builtin:noise?dims=11x7x6&bits=12");
+  const FrameSetup frame = make_frame(default_scene({"view.direction=[0.3,-0.4,-1.0]", "view.width=24",
+                                                     "view.height=24"}), vol);
+  const Image golden = render_golden(frame, vol, 1).base_plane;
+  std::mt19937 rng(std::getenv("VPSIM_WATCHDOG_SEED") ? unsigned(std::atoi(std::getenv("VPSIM_WATCHDOG_SEED"))) : 5u);
+  const int runs = std::getenv("VPSIM_WATCHDOG_RUNS") ? std::atoi(std::getenv("VPSIM_WATCHDOG_RUNS")) : 60;
+  auto pick = [&](unsigned lo, unsigned hi) { return std::uniform_int_distribution<unsigned>(lo, hi)(rng); };
+  for (int n = 0; n < runs; ++n) {
+    hw::HwConfig h;
+    hw::SdramConfig& m = h.memory;
+    m.layout = hw::VoxelLayout(pick(0, 2));
+    h.pipelines = 1 << pick(0, 3);
+    m.modules = pick(1, 6);
+    m.banks = pick(1, 8);
+    m.t_rcd = pick(1, 20), m.t_cl = pick(1, 20), m.t_ras = pick(1, 20), m.t_rp = pick(1, 20);
+    m.t_rc = m.t_ras + m.t_rp + pick(0, 10);
+    m.t_rrd = pick(1, 10), m.t_ccd = pick(1, 10), m.t_rfc = pick(1, 30);
+    const unsigned late = std::max(m.t_rc, m.beat_cycles() + m.banks + m.t_rp);  // SdramConfig::validate's rule
+    m.t_refi = pick(0, 3) == 0 ? 0 : late + m.t_rfc + m.t_rrd + m.t_rcd + pick(1, 100);
+    m.mem_clock_mhz = 125.0 * std::pow(2.0, std::uniform_real_distribution<double>(-3.9, 3.9)(rng));
+    m.queue_depth = pick(1, 16), m.return_depth = pick(1, 8), m.request_fifo_depth = pick(1, 8);
+    m.response_fifo_depth = pick(1, 8);
+    h.stall_rate = pick(0, 1) ? 0.0 : std::uniform_real_distribution<double>(0, 0.95)(rng);
+    h.seed = n;
+    h.watchdog_cycles = h.min_watchdog_cycles();
+    SCOPED_TRACE(hw::hw_config_to_toml(h));
+    hw::ChipResult r;
+    ASSERT_NO_THROW(r = hw::simulate(h, frame, vol));
+    EXPECT_EQ(diff(r.base_plane, golden), "bit-exact");
+  }
+}
+
+TEST(HwConfigText, ResolvedTextRoundTrips) {
+  const std::string preset = std::string(VPSIM_TESTS_DIR) + "/../hwmodel/presets/vp500.toml";
+  for (const std::vector<std::string>& o : std::vector<std::vector<std::string>>{
+           {}, {"memory.layout=linear", "stall_rate=0.1", "memory.mem_clock_mhz=133.333"},
+           {"memory.word_bits=8", "memory.bus_bits=8", "memory.ddr=true", "memory.burst_length=8"},
+           {"memory.bus_bits=64", "memory.burst_length=2", "pipelines=16", "memory.t_refi=0"}}) {
+    const hw::HwConfig c = hw::load_hw_config(preset, o);
+    const std::string text = hw::hw_config_to_toml(c);
+    EXPECT_EQ(hw::hw_config_to_toml(hw::parse_hw_config(text, "resolved")), text);
+  }
 }
 
 }  // namespace

@@ -134,6 +134,8 @@ TEST(SdramConfig, BadValuesNameTheKey) {
       {"memory.mem_clock_mhz", [](SdramConfig& c) { c.mem_clock_mhz = 0.0; }},
       {"memory.mem_clock_mhz", [](SdramConfig& c) { c.mem_clock_mhz = std::nan(""); }},
       {"memory.pipeline_clock_mhz", [](SdramConfig& c) { c.pipeline_clock_mhz = -125.0; }},
+      {"memory.mem_clock_mhz", [](SdramConfig& c) { c.mem_clock_mhz = 2000.5; }},  // over 16 x 125 MHz
+      {"memory.mem_clock_mhz", [](SdramConfig& c) { c.pipeline_clock_mhz = 2200; }},  // under 1/16
       {"memory.request_fifo_depth", [](SdramConfig& c) { c.request_fifo_depth = 0; }},
       {"memory.queue_depth", [](SdramConfig& c) { c.queue_depth = 17; }},
       {"memory.return_depth", [](SdramConfig& c) { c.return_depth = 0; }},
@@ -570,6 +572,28 @@ TEST(VoxelMemoryData, EveryBurstBitExactInEveryLayout) {
         EXPECT_TRUE(rig.mem.idle());
       }
     }
+}
+
+// The host's copy of the SDRAM is kept by burst, not by address: the widest
+// organisation (64 modules x 32 banks x 64 KiB rows) took 256 MiB of host
+// memory for a tiny volume; it still delivers every voxel.
+TEST(VoxelMemoryData, WidestOrganisationStoresATinyVolume) {
+  SdramConfig c;
+  c.modules = 64;
+  c.banks = 32;
+  c.row_bytes = 65536;
+  c.word_bits = 8;
+  c.bus_bits = 8;
+  c.module_mbytes = 65536;
+  for (VoxelLayout layout : kLayouts) {
+    SCOPED_TRACE(layout_name(layout));
+    c.layout = layout;
+    const Volume v = make_volume({9, 5, 3}, 8);
+    Rig rig(c, v);
+    const std::vector<uint32_t> order = all_bursts(rig.mem.mapper());
+    const Stream s = run_stream(rig, order);
+    check_data(rig.mem, v, s, order.size());
+  }
 }
 
 // Bytes per memory cycle of a long stream of row hits over every bank and module:
