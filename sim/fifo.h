@@ -21,6 +21,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -84,6 +85,18 @@ class Fifo {
   // the end-of-cycle occupancy, independent of evaluation order: sample it there.
   size_t size() const { return size_t(pushes_ - pops_); }
   bool empty() const { return pushes_ == pops_; }
+
+  // For traces and dumps (uncounted, no visibility rule): the oldest entry held,
+  // visible or not; and the n-th entry ever pushed (0-based) while its slot still
+  // holds it. Entry n lives in slot n mod capacity until push n + capacity; a
+  // popped entry stays readable at least until the end of the cycle of its pop
+  // (the space rule), for trivially copyable T, whose value a pop leaves as it is.
+  const T* peek() const { return empty() ? nullptr : &ring_[head_].value; }
+  const T* entry(uint64_t n) const
+    requires std::is_trivially_copyable_v<T>
+  {
+    return n < pushes_ && n + capacity_ >= pushes_ ? &ring_[size_t(n % capacity_)].value : nullptr;
+  }
 
   const std::string& name() const { return name_; }
   size_t capacity() const { return capacity_; }
