@@ -7,6 +7,7 @@ add_library(vpsim_hwmodel STATIC
   pipelines.cpp                   # interpolation, gradient and shading stages, P lanes each
   compositor.cpp                  # compositing buffer and base-plane memory
   chip.cpp                        # the chip: units, FIFOs, the clock loop, stats
+  chip_probes.cpp                 # what traces see: signals, units, buffers (built only when traced)
   hw_config.cpp                   # HwConfig from TOML presets and overrides, and back
 )
 target_include_directories(vpsim_hwmodel PUBLIC ${PROJECT_SOURCE_DIR})

@@ -6,6 +6,7 @@
 #include <numeric>
 
 #include "golden/errors.h"
+#include "hwmodel/chip_parts.h"
 #include "hwmodel/compositor.h"
 #include "hwmodel/config_error.h"
 #include "hwmodel/pipelines.h"
@@ -52,7 +53,8 @@ int burst_extent_k(const SdramConfig& m, int principal) {
 // The chip built for P pipelines (a validated config.pipelines).
 template <int P>
 ChipResult run(const HwConfig& config, const FrameSetup& frame, const Volume& volume,
-               const std::function<void(double)>& progress, std::chrono::steady_clock::time_point start) {
+               const std::function<void(double)>& progress, ChipObserver* observer,
+               std::chrono::steady_clock::time_point start) {
   const int nk = frame.pdims[2];
   // Four slices for the plane, room for the slices that share bursts with
   // the next ones (so no burst is read twice), and two slices of prefetch
@@ -134,6 +136,13 @@ ChipResult run(const HwConfig& config, const FrameSetup& frame, const Volume& vo
   registry.add_unit("sequencer", [&] { return std::string(sequencer.done() ? "done" : "running"); });
   registry.add_unit("loader", [&] { return std::string(loader.done() ? "done" : "loading"); });
 
+  std::unique_ptr<ChipProbes> probes;  // traces only
+  if (observer) {
+    probes = make_chip_probes<P>({clock, config, frame, planes, memory, slice_memory, loader, sequencer, interp_i,
+                                  interp_jk, gradient, shader, compositor, columns, lerped, samples, gradients, shaded});
+    observer->attach(*probes);
+  }
+
   sim::Watchdog watchdog(clock, config.watchdog_cycles, &registry);
   auto work = [&] {
     return sequencer.activity.busy + interp_i.activity.busy + interp_jk.activity.busy + gradient.activity.busy +
@@ -158,8 +167,10 @@ ChipResult run(const HwConfig& config, const FrameSetup& frame, const Volume& vo
     watchdog.check();
     if (progress && clock.now > 0 && (clock.now & ((uint64_t(1) << 20) - 1)) == 0)
       progress(double(sequencer.planes_read()) / double(frame.planes));
+    if (observer) observer->cycle(clock.now);
     ++clock.now;
   }
+  if (observer) observer->finish(clock.now);
 
   ChipResult r;
   r.base_plane = compositor.base_plane();
@@ -178,17 +189,17 @@ ChipResult run(const HwConfig& config, const FrameSetup& frame, const Volume& vo
 }  // namespace
 
 ChipResult simulate(const HwConfig& config, const FrameSetup& frame, const Volume& volume,
-                    const std::function<void(double)>& progress) {
+                    const std::function<void(double)>& progress, ChipObserver* observer) {
   const auto start = std::chrono::steady_clock::now();
   config.validate();
   check_supported(frame);
   static_assert(std::size(kLaneCounts) == 5 && kLaneCounts[4] == kMaxLanes);
   switch (config.pipelines) {
-    case 1: return run<1>(config, frame, volume, progress, start);
-    case 2: return run<2>(config, frame, volume, progress, start);
-    case 4: return run<4>(config, frame, volume, progress, start);
-    case 8: return run<8>(config, frame, volume, progress, start);
-    case 16: return run<16>(config, frame, volume, progress, start);
+    case 1: return run<1>(config, frame, volume, progress, observer, start);
+    case 2: return run<2>(config, frame, volume, progress, observer, start);
+    case 4: return run<4>(config, frame, volume, progress, observer, start);
+    case 8: return run<8>(config, frame, volume, progress, observer, start);
+    case 16: return run<16>(config, frame, volume, progress, observer, start);
   }
   VPSIM_CHECK(!"pipelines passed validate()");
   return {};

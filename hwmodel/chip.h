@@ -18,6 +18,8 @@
 
 namespace vpsim::hw {
 
+class ChipObserver;  // hwmodel/chip_probes.h: traces
+
 struct ChipResult {
   Image base_plane;
   uint64_t cycles = 0;
@@ -31,8 +33,9 @@ struct ChipResult {
 // InputError for scene options the hardware does not support, and
 // sim::SimError for a broken invariant during the run (overflow, deadlock).
 // `progress`, if given, is called about every million cycles with the
-// fraction of sample planes read so far.
+// fraction of sample planes read so far. `observer`, if given, sees every
+// cycle (traces, hwmodel/chip_probes.h); it changes no cycle and no bit.
 ChipResult simulate(const HwConfig& config, const FrameSetup& frame, const Volume& volume,
-                    const std::function<void(double)>& progress = {});
+                    const std::function<void(double)>& progress = {}, ChipObserver* observer = nullptr);
 
 }  // namespace vpsim::hw

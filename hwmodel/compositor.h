@@ -25,6 +25,8 @@ class Compositor {
   void tick(sim::Fifo<ShadedGroup<P>>& in);
   bool done() const { return flushed_ == size_t(frame_.base_width) * size_t(frame_.base_height); }
   const Image& base_plane() const { return base_; }
+  bool flushing() const { return flushing_; }  // for traces
+  size_t flushed() const { return flushed_; }
   sim::Sram<ops::RayState>& states() { return states_; }
   Activity activity;
   uint64_t composites = 0, samples = 0;

@@ -32,6 +32,10 @@ class Sequencer {
   bool done() const { return plane_index_ == int(planes_.size()); }
   int planes_read() const { return plane_index_; }
   int quantities() const { return nq_; }
+  // For traces: the plane being issued (-1 when done), its beam j and group g.
+  int plane() const { return done() ? -1 : planes_[size_t(plane_index_)]; }
+  int beam() const { return j_; }
+  int group() const { return g_; }
   Activity activity;
   std::optional<sim::StallInjector> stalls;
 

@@ -45,6 +45,7 @@ class SliceMemory {
   }
   void write(int i, int j, int t, uint16_t v) { banks_[lane_of(i)]->write(address(i, j, t), v); }
   int bank_of(int i) const { return lane_of(i); }
+  const sim::Sram<uint16_t>& bank(int q) const { return *banks_[size_t(q)]; }  // for traces
   static constexpr unsigned kWritePorts = 4;  // per bank and cycle: half a 2x2x2 block
   void register_stats(sim::Registry& registry);
 
@@ -78,6 +79,13 @@ class SliceLoader {
   uint64_t requested_bursts() const { return requested_; }
   uint64_t reread_bursts() const { return reread_; }
   uint64_t voxel_writes() const { return writes_; }
+  // For traces: slices given a slot so far (by sequence index), slices released,
+  // voxel writes waiting in the de-skew buffer, bursts queued but not requested.
+  int slices_allocated() const { return allocated_; }
+  int slices_released() const { return released_; }
+  size_t write_buffer() const { return pending_.size() - pending_head_; }
+  size_t queued_bursts() const { return queue_.size() - next_request_; }
+  const std::vector<int>& order() const { return order_; }
   void register_stats(sim::Registry& registry);
 
  private:

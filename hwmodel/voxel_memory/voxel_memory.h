@@ -58,6 +58,8 @@ class VoxelMemory {
 
   sim::Fifo<BurstRequest>& request_fifo(unsigned module) { return *modules_.at(module).requests; }
   sim::Fifo<BurstResponse>& response_fifo() { return response_; }
+  const sim::Fifo<BurstRequest>& request_fifo(unsigned module) const { return *modules_.at(module).requests; }
+  const sim::Fifo<BurstResponse>& response_fifo() const { return response_; }
   const VoxelMapper& mapper() const { return mapper_; }
   const SdramConfig& config() const { return config_; }
 
@@ -82,6 +84,13 @@ class VoxelMemory {
     uint64_t busy = 0;        // pipeline cycles with a request queued or in flight
   };
   const Counters& counters(unsigned module) const { return modules_[module].n; }
+  // For traces: a module's controller queue, reads in flight, refreshes owed, and
+  // each bank's open row (-1: precharged).
+  unsigned modules() const { return unsigned(modules_.size()); }
+  unsigned queued(unsigned m) const { return modules_[m].q_count; }
+  unsigned in_flight(unsigned m) const { return modules_[m].r_count; }
+  unsigned refresh_due(unsigned m) const { return modules_[m].refresh_due; }
+  int64_t open_row(unsigned m, unsigned bank) const { return modules_[m].banks[bank].open_row; }
   Counters totals() const;
   uint64_t mem_cycles() const { return mem_now_; }
   uint64_t bytes_read() const { return totals().bursts * config_.burst_bytes(); }

@@ -1,0 +1,252 @@
+// Probe registration for traces (docs/traces.md lists every signal). Built only
+// when an observer is attached; every getter reads state through const
+// accessors, between cycles.
+#include <algorithm>
+
+#include "hwmodel/chip_parts.h"
+
+namespace vpsim::hw {
+
+uint64_t estimated_cycles(const HwConfig& config, const FrameSetup& frame) {
+  const uint64_t p = uint64_t(config.pipelines);
+  const uint64_t ni = uint64_t(frame.pdims[0]), nj = uint64_t(frame.pdims[1]);
+  const uint64_t g = (ni + 2 + p - 1) / p;
+  return uint64_t(frame.planes) * ((nj + 2) * g + nj + g) +
+         uint64_t(frame.base_width) * uint64_t(frame.base_height) / p + 4 * ni * nj / 8;
+}
+
+namespace {
+
+using sim::bits_for;
+constexpr unsigned kIndexBits = 32;  // plane, slice, beam, group, column: signed 32-bit integers
+
+void add_activity(sim::ProbeSet& s, const std::string& unit, const Activity& a) {
+  s.add_increase(unit + ".busy", 1, "did its work this cycle (valid and ready: the handshake fired)",
+                 [&a] { return a.busy; });
+  s.add_increase(unit + ".starved", 1, "no usable input (input not valid)", [&a] { return a.starved; });
+  s.add_increase(unit + ".blocked", 1, "output full (output not ready)", [&a] { return a.blocked; });
+  s.add_increase(unit + ".stalled", 1, "injected random stall", [&a] { return a.stalled; });
+}
+
+template <class T>
+void add_fifo(sim::ProbeSet& s, const sim::Fifo<T>& f, const std::string& name) {
+  s.add_level(name + ".count", bits_for(f.capacity()), "entries held", [&f] { return uint64_t(f.size()); });
+  s.add_level(name + ".valid", 1, "holds an entry: the consumer may take it next cycle",
+              [&f] { return uint64_t(!f.empty()); });
+  s.add_level(name + ".ready", 1, "has a free slot next cycle", [&f] { return uint64_t(f.size() < f.capacity()); });
+}
+
+// The position of the oldest group a FIFO holds (the one its consumer takes next).
+template <class G>
+void add_head(sim::ProbeSet& s, const sim::Fifo<G>& f, const std::string& name) {
+  s.add_signed(name + ".plane", kIndexBits, "plane of the oldest group held (-1: empty)",
+               [&f] { return f.peek() ? int64_t(f.peek()->pos.plane) : -1; });
+  s.add_signed(name + ".beam", kIndexBits, "beam j of the oldest group held (-1 is the halo beam)",
+               [&f] { return f.peek() ? int64_t(f.peek()->pos.j) : -1; });
+  s.add_signed(name + ".group", kIndexBits, "group g of the oldest group held (-1: empty)",
+               [&f] { return f.peek() ? int64_t(f.peek()->pos.g) : -1; });
+}
+
+// Lane q's view of a link: the sample-grid column of the oldest group held, and
+// whether the lane holds a sample (a column of the grid; for shaded groups, a
+// sample inside the volume).
+template <int P, class G>
+void add_lanes(sim::ProbeSet& s, const sim::Fifo<G>& f, const std::string& link, int columns) {
+  for (int q = 0; q < P; ++q) {
+    const std::string n = "pipe" + std::to_string(q) + "." + link;
+    s.add_signed(n + ".column", kIndexBits, "sample-grid column i of this lane in the oldest group held",
+                 [&f, q] { return f.peek() ? int64_t(-1 + f.peek()->pos.g * P + q) : -1; });
+    s.add_level(n + ".valid", 1, "this lane holds a sample", [&f, q, columns] {
+      const G* g = f.peek();
+      if (!g) return uint64_t(0);
+      if constexpr (requires { g->valid; }) return uint64_t((g->valid >> q) & 1u);
+      return uint64_t(-1 + g->pos.g * P + q <= columns);
+    });
+  }
+}
+
+// The plane of the newest group a FIFO received (its producer's last output).
+template <class G>
+std::function<int()> newest_plane(const sim::Fifo<G>& f) {
+  return [&f] {
+    const G* g = f.pushes() ? f.entry(f.pushes() - 1) : nullptr;
+    return g ? g->pos.plane : -1;
+  };
+}
+
+}  // namespace
+
+template <int P>
+std::unique_ptr<ChipProbes> make_chip_probes(const ChipParts<P>& c) {
+  auto out = std::make_unique<ChipProbes>();
+  ChipProbes& cp = *out;
+  sim::ProbeSet& s = cp.signals;
+  const FrameSetup& f = c.frame;
+  const VoxelMemory& mem = c.memory;
+  const SdramConfig& mc = mem.config();
+
+  cp.memory = &mem;
+  cp.clock_mhz = c.config.clock_mhz();
+  cp.pipelines = P;
+  cp.planes = f.planes;
+  cp.supersampling = f.supersampling;
+  cp.plane_order = c.planes;
+  cp.section = [] { return 0; };
+  cp.planes_issued = [&q = c.sequencer] { return q.planes_read(); };
+  cp.estimated_cycles = estimated_cycles(c.config, f);
+  cp.slice_reads = [&sl = c.slices] {
+    uint64_t n = 0;
+    for (int q = 0; q < sl.pipelines(); ++q) n += sl.bank(q).reads();
+    return n;
+  };
+  cp.slice_writes = [&l = c.loader] { return l.voxel_writes(); };
+  cp.samples = [&k = c.compositor] { return k.samples; };
+  cp.bursts_requested = [&l = c.loader] { return l.requested_bursts(); };
+
+  // ---- the chip and the interpolation module's sequencer
+  s.add_level("chip.cycle", 32, "pipeline clock cycle (low 32 bits)", [&k = c.clock] { return k.now & 0xffffffffu; });
+  const auto& seq = c.sequencer;
+  add_activity(s, "interp.sequencer", seq.activity);
+  s.add_signed("interp.sequencer.section", kIndexBits, "section being issued (one section: 0)", [] { return 0; });
+  s.add_signed("interp.sequencer.plane", kIndexBits, "sample plane being issued (-1: done)",
+               [&seq] { return seq.plane(); });
+  s.add_signed("interp.sequencer.slice", kIndexBits, "voxel slice t of that plane (-1: done)",
+               [&seq, &f] { return seq.plane() < 0 ? -1 : f.slice_of(seq.plane()); });
+  s.add_signed("interp.sequencer.beam", kIndexBits, "beam j to issue next (-1 .. Nj)", [&seq] { return seq.beam(); });
+  s.add_signed("interp.sequencer.group", kIndexBits, "group g to issue next", [&seq] { return seq.group(); });
+  s.add_level("interp.sequencer.planes_done", bits_for(uint64_t(f.planes)), "planes issued completely",
+              [&seq] { return uint64_t(seq.planes_read()); });
+  add_fifo(s, c.columns, "link.columns");
+  add_head(s, c.columns, "link.columns");
+  add_activity(s, "interp.lerp_i", c.interp_i.activity);
+  add_fifo(s, c.lerped, "link.lerped_i");
+  add_head(s, c.lerped, "link.lerped_i");
+  add_activity(s, "interp.lerp_jk", c.interp_jk.activity);
+  add_fifo(s, c.interp_jk.beam_fifo(), "interp.beam_fifo");
+  add_head(s, c.interp_jk.beam_fifo(), "interp.beam_fifo");
+  add_fifo(s, c.samples, "link.samples");
+  add_head(s, c.samples, "link.samples");
+  // ---- gradient, shading, compositing
+  add_activity(s, "gradient", c.gradient.activity);
+  add_fifo(s, c.gradient.beam1(), "gradient.beam_fifo1");
+  add_head(s, c.gradient.beam1(), "gradient.beam_fifo1");
+  add_fifo(s, c.gradient.beam2(), "gradient.beam_fifo2");
+  add_fifo(s, c.gradients, "link.gradients");
+  add_head(s, c.gradients, "link.gradients");
+  add_activity(s, "shading", c.shader.activity);
+  add_fifo(s, c.shaded, "link.shaded");
+  add_head(s, c.shaded, "link.shaded");
+  add_activity(s, "compositing", c.compositor.activity);
+  s.add_level("compositing.flushing", 1, "finishing rays into the base-plane memory",
+              [&k = c.compositor] { return uint64_t(k.flushing()); });
+  s.add_level("compositing.rays_flushed", bits_for(uint64_t(f.base_width) * uint64_t(f.base_height)),
+              "rays finished into the base-plane memory", [&k = c.compositor] { return uint64_t(k.flushed()); });
+  const auto& states = c.compositor.states();
+  s.add_increase("compositor.ray_states.reads", bits_for(P), "ray-state reads this cycle",
+                 [&states] { return states.reads(); });
+  s.add_increase("compositor.ray_states.writes", bits_for(P), "ray-state writes this cycle",
+                 [&states] { return states.writes(); });
+  // ---- the pipelines, lane by lane
+  const int ni = f.pdims[0];
+  add_lanes<P>(s, c.columns, "columns", ni);
+  add_lanes<P>(s, c.lerped, "lerped_i", ni);
+  add_lanes<P>(s, c.samples, "samples", ni);
+  add_lanes<P>(s, c.gradients, "gradients", ni);
+  add_lanes<P>(s, c.shaded, "shaded", ni);
+  // ---- slice memories and the loader
+  for (int q = 0; q < P; ++q) {
+    const auto& bank = c.slices.bank(q);
+    const std::string n = "slices.bank" + std::to_string(q);
+    s.add_increase(n + ".reads", bits_for(4), "voxel reads this cycle (the sequencer's four slices)",
+                   [&bank] { return bank.reads(); });
+    s.add_increase(n + ".writes", bits_for(SliceMemory::kWritePorts), "voxel writes this cycle (the loader)",
+                   [&bank] { return bank.writes(); });
+  }
+  const auto& ld = c.loader;
+  const int slots = c.slices.slots();
+  const auto slots_used = [&ld] { return uint64_t(ld.slices_allocated() - std::min(ld.slices_allocated(), ld.slices_released())); };
+  s.add_level("loader.slots_used", bits_for(uint64_t(slots)), "slice slots holding a slice still needed", slots_used);
+  s.add_level("loader.slices_complete", bits_for(uint64_t(slots)), "of those, slices wholly on chip", [&ld] {
+    uint64_t n = 0;
+    for (int k = std::max(0, ld.slices_released()); k < ld.slices_allocated(); ++k) n += ld.complete(ld.order()[size_t(k)]);
+    return n;
+  });
+  s.add_level("loader.write_buffer", 16, "voxel writes waiting in the de-skew buffer",
+              [&ld] { return uint64_t(ld.write_buffer()); });
+  s.add_level("loader.request_queue", 32, "bursts queued, not yet requested", [&ld] { return uint64_t(ld.queued_bursts()); });
+  s.add_increase("loader.request", 1, "a burst request issued this cycle", [&ld] { return ld.requested_bursts(); });
+  // ---- the voxel memory
+  add_fifo(s, mem.response_fifo(), "voxmem.responses");
+  const unsigned per_tick = unsigned((mc.mem_ratio() + mc.pipe_ratio() - 1) / mc.pipe_ratio());
+  const unsigned cmd_bits = bits_for(per_tick);
+  for (unsigned m = 0; m < mem.modules(); ++m) {
+    const std::string n = "voxmem.m" + std::to_string(m);
+    const VoxelMemory::Counters& k = mem.counters(m);
+    add_fifo(s, mem.request_fifo(m), n + ".requests");
+    s.add_level(n + ".queued", bits_for(mc.queue_depth), "requests in the controller's queue",
+                [&mem, m] { return uint64_t(mem.queued(m)); });
+    s.add_level(n + ".in_flight", bits_for(mc.return_depth), "READs issued, data not yet delivered",
+                [&mem, m] { return uint64_t(mem.in_flight(m)); });
+    s.add_level(n + ".refresh_due", 8, "REFRESHes owed", [&mem, m] { return uint64_t(std::min(255u, mem.refresh_due(m))); });
+    s.add_increase(n + ".busy", 1, "a request queued or in flight", [&k] { return k.busy; });
+    s.add_increase(n + ".act", cmd_bits, "ACTIVATE commands this pipeline cycle", [&k] { return k.activates; });
+    s.add_increase(n + ".read", cmd_bits, "READ commands this pipeline cycle",
+                   [&k] { return k.row_hits + k.row_misses; });
+    s.add_increase(n + ".pre", cmd_bits, "PRECHARGE commands this pipeline cycle", [&k] { return k.precharges; });
+    s.add_increase(n + ".ref", cmd_bits, "REFRESH commands this pipeline cycle", [&k] { return k.refreshes; });
+    for (unsigned b = 0; b < mc.banks; ++b) {
+      const std::string bn = n + ".bank" + std::to_string(b);
+      s.add_level(bn + ".open", 1, "a row is open (activated)", [&mem, m, b] { return uint64_t(mem.open_row(m, b) >= 0); });
+      s.add_signed(bn + ".row", kIndexBits, "the open row (-1: precharged)", [&mem, m, b] { return mem.open_row(m, b); });
+    }
+  }
+
+  // ---- units and buffers for timelines and per-plane series. A unit's plane is
+  // that of the group it took or made in a busy cycle: the newest entry of the
+  // FIFO it pushes in every busy cycle (or, draining, the last it pushed).
+  auto shaded_plane = [&k = c.compositor, &sh = c.shaded] {
+    if (k.flushing()) return kFlushPlane;
+    const ShadedGroup<P>* g = sh.pops() ? sh.entry(sh.pops() - 1) : nullptr;  // readable in the cycle of its pop
+    return g ? g->pos.plane : -1;
+  };
+  cp.units = {
+      {"interp.sequencer", &seq.activity, newest_plane(c.columns), "waiting for the plane's slices (voxels not on chip)",
+       "link.columns full"},
+      {"interp.lerp_i", &c.interp_i.activity, newest_plane(c.lerped), "no usable group on link.columns",
+       "link.lerped_i full"},
+      // lerp_jk and gradient always push into their beam FIFO when they take a group
+      {"interp.lerp_jk", &c.interp_jk.activity, newest_plane(c.interp_jk.beam_fifo()), "no usable group on link.lerped_i",
+       "link.samples or the beam FIFO full (or the beam FIFO empty while draining)"},
+      {"gradient", &c.gradient.activity, newest_plane(c.gradient.beam1()), "no usable group on link.samples",
+       "link.gradients or a beam FIFO not ready"},
+      {"shading", &c.shader.activity, newest_plane(c.shaded), "no usable group on link.gradients", "link.shaded full"},
+      {"compositing", &c.compositor.activity, shaded_plane, "no usable group on link.shaded", "never"},
+  };
+  auto buffer = [&cp](const std::string& name, uint64_t capacity, std::function<uint64_t()> fill) {
+    cp.buffers.push_back({name, capacity, std::move(fill)});
+  };
+  auto fifo_buffer = [&buffer](const auto& fifo, const std::string& name) {
+    buffer(name, fifo.capacity(), [&fifo] { return uint64_t(fifo.size()); });
+  };
+  fifo_buffer(c.columns, "link.columns");
+  fifo_buffer(c.lerped, "link.lerped_i");
+  fifo_buffer(c.interp_jk.beam_fifo(), "interp.beam_fifo");
+  fifo_buffer(c.samples, "link.samples");
+  fifo_buffer(c.gradient.beam1(), "gradient.beam_fifo1");
+  fifo_buffer(c.gradient.beam2(), "gradient.beam_fifo2");
+  fifo_buffer(c.gradients, "link.gradients");
+  fifo_buffer(c.shaded, "link.shaded");
+  buffer("slices.slots_used", uint64_t(slots), slots_used);
+  buffer("loader.write_buffer", 64, [&ld] { return uint64_t(ld.write_buffer()); });
+  fifo_buffer(mem.response_fifo(), "voxmem.responses");
+  for (unsigned m = 0; m < mem.modules(); ++m) fifo_buffer(mem.request_fifo(m), "voxmem.m" + std::to_string(m) + ".requests");
+  return out;
+}
+
+template std::unique_ptr<ChipProbes> make_chip_probes<1>(const ChipParts<1>&);
+template std::unique_ptr<ChipProbes> make_chip_probes<2>(const ChipParts<2>&);
+template std::unique_ptr<ChipProbes> make_chip_probes<4>(const ChipParts<4>&);
+template std::unique_ptr<ChipProbes> make_chip_probes<8>(const ChipParts<8>&);
+template std::unique_ptr<ChipProbes> make_chip_probes<16>(const ChipParts<16>&);
+
+}  // namespace vpsim::hw

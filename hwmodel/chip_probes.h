@@ -1,0 +1,71 @@
+// What a trace can see of the chip. An observer passed to simulate() gets, once
+// before cycle 0, a ChipProbes: every waveform signal (sim::ProbeSet), the
+// pipeline units with their activity counters, the buffers with their fill,
+// and the memory's counters. It is then called once per cycle, between cycles,
+// and once at the end. Everything it reads is const: tracing changes no cycle
+// and no bit. Without an observer none of this is built and the clock loop
+// pays one predictable branch per cycle.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "golden/frame.h"
+#include "hwmodel/hw_config.h"
+#include "hwmodel/stage.h"
+#include "sim/probe.h"
+
+namespace vpsim::hw {
+
+class VoxelMemory;
+
+// A pipeline unit: its activity counters (at most one grows per cycle) and the
+// plane of the group it handled last, for timelines and per-plane series.
+struct UnitTrace {
+  std::string name;  // the stats name: "interp.sequencer", "gradient", ...
+  const Activity* activity = nullptr;
+  std::function<int()> plane;  // -1: none yet; kFlushPlane: finishing rays
+  std::string starved, blocked;  // what starved and blocked mean for this unit
+};
+inline constexpr int kFlushPlane = -2;
+
+// A buffer whose fill a timeline plots.
+struct BufferTrace {
+  std::string name;  // "link.samples", "voxmem.responses", "loader.write_buffer", ...
+  uint64_t capacity = 0;
+  std::function<uint64_t()> fill;
+};
+
+struct ChipProbes {
+  sim::ProbeSet signals;             // every waveform signal, in scope order
+  std::vector<UnitTrace> units;      // in data-flow order, sequencer first
+  std::vector<BufferTrace> buffers;
+  const VoxelMemory* memory = nullptr;
+  double clock_mhz = 0;
+  int pipelines = 0, planes = 0;
+  int sections = 1;                    // one until the chip sections the base plane
+  std::function<int()> section;        // the section the sequencer is issuing
+  std::function<int()> planes_issued;  // planes the sequencer has issued completely
+  std::vector<int> plane_order;        // plane by issue index (compositing order)
+  int slice_of(int plane) const { return plane / supersampling; }
+  int supersampling = 1;
+  // Counters over the whole run (totals so far) for per-plane series.
+  std::function<uint64_t()> slice_reads, slice_writes, samples, bursts_requested;
+  uint64_t estimated_cycles = 0;  // docs/hwmodel.md's formula (ideal memory: a lower bound)
+};
+
+class ChipObserver {
+ public:
+  virtual ~ChipObserver() = default;
+  virtual void attach(const ChipProbes& probes) = 0;  // once, before cycle 0
+  virtual void cycle(uint64_t now) = 0;                // after every unit ran in cycle `now`
+  virtual void finish(uint64_t cycles) = 0;            // after the last cycle
+};
+
+// The frame's cycles by docs/hwmodel.md's formula (ideal memory).
+uint64_t estimated_cycles(const HwConfig& config, const FrameSetup& frame);
+
+}  // namespace vpsim::hw
