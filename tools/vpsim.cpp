@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -29,6 +30,7 @@
 #include "traces/image_io.h"
 #include "traces/run_summary.h"
 #include "traces/summary.h"
+#include "traces/trace_set.h"
 
 namespace {
 
@@ -159,7 +161,34 @@ struct RunArgs {
   std::string hw = "vp500";
   std::vector<std::string> hw_params;
   bool check = false;
+  TraceOptions trace;
 };
+
+// Traces stream into --out while the run goes on, so with traces on --out is
+// created first; if the run then fails, a directory it created and left
+// empty is removed again (no output of a failed run stays behind).
+class OutDirGuard {
+ public:
+  explicit OutDirGuard(const std::string& dir) : dir_(dir) {
+    std::error_code ec;
+    created_ = fs::create_directories(dir_, ec);
+    if (ec) fail_input("cannot create output directory " + dir_ + ": " + ec.message());
+  }
+  ~OutDirGuard() {
+    std::error_code ec;
+    if (created_ && !kept_ && fs::is_empty(dir_, ec)) fs::remove(dir_, ec);
+  }
+  void keep() { kept_ = true; }
+
+ private:
+  std::string dir_;
+  bool created_ = false, kept_ = false;
+};
+
+// A trace path: absolute as given, relative ones inside --out (beside hw.toml).
+std::string trace_path(const std::string& out, const std::string& p) {
+  return p.empty() || fs::path(p).is_absolute() ? p : (fs::path(out) / p).string();
+}
 
 int run_sim(const RunArgs& args, const std::string& command) {
   const GoldenArgs& sa = args.scene;
@@ -169,13 +198,39 @@ int run_sim(const RunArgs& args, const std::string& command) {
   Scene scene = sa.scene_file.empty() ? default_scene(sa.params) : load_scene_file(sa.scene_file, sa.params);
   if (!sa.volume.empty()) scene.volume.source = sa.volume;
   const hw::HwConfig config = hw::load_hw_config(args.hw, args.hw_params);
+  const std::string scene_toml = "# Resolved scene of:\n#   " + one_line(command) + "\n\n" + scene_to_toml(scene);
+  const std::string hw_toml = "# Resolved hardware of:\n#   " + one_line(command) + "\n" + hw::hw_config_to_toml(config);
+
+  TraceOptions topt = args.trace;
+  topt.vcd = trace_path(sa.out, topt.vcd);
+  topt.timeline = trace_path(sa.out, topt.timeline);
+  topt.csv = trace_path(sa.out, topt.csv);
+  if (!topt.window.empty() && topt.vcd.empty() && topt.timeline.empty())
+    fail_input("--trace-window " + topt.window + " needs --trace-vcd or --trace-timeline");
+  topt.command = command;
+  topt.hw_path = (fs::path(sa.out) / "hw.toml").string();
+  topt.scene_path = (fs::path(sa.out) / "scene.toml").string();
+  topt.hw_toml = hw_toml;
+  topt.scene_toml = scene_toml;
+  const bool tracing = !topt.vcd.empty() || !topt.timeline.empty() || !topt.csv.empty();
+  if (tracing) parse_window(topt.window.empty() ? "0:" : topt.window);  // a bad window fails before the volume loads
   const Volume volume = load_scene_volume(scene);
   const FrameSetup frame = make_frame(scene, volume);
+  std::optional<OutDirGuard> out_dir;
+  std::optional<TraceSet> traces;
+  if (tracing) {
+    out_dir.emplace(sa.out);
+    traces.emplace(topt, std::cerr);
+  }
 
   const bool tty = isatty(2);
-  const hw::ChipResult result = hw::simulate(config, frame, volume, [&](double f) {
-    std::cerr << (tty ? "\r" : "") << "run: " << int(f * 100) << " % of the planes" << (tty ? "" : "\n") << std::flush;
-  });
+  const hw::ChipResult result = hw::simulate(
+      config, frame, volume,
+      [&](double f) {
+        std::cerr << (tty ? "\r" : "") << "run: " << int(f * 100) << " % of the planes" << (tty ? "" : "\n")
+                  << std::flush;
+      },
+      traces ? &*traces : nullptr);
   if (tty && result.cycles >= (uint64_t(1) << 20)) std::cerr << "\r" << std::string(30, ' ') << "\r";
 
   std::string check = "not checked";
@@ -204,12 +259,9 @@ int run_sim(const RunArgs& args, const std::string& command) {
   write("base_plane.exr", [&](const std::string& p) { write_exr(p, result.base_plane); });
   write("image.exr", [&](const std::string& p) { write_exr(p, image); });
   write("image.png", [&](const std::string& p) { write_png(p, image); });
-  write("scene.toml", [&](const std::string& p) {
-    write_text_atomic(p, "# Resolved scene of:\n#   " + one_line(command) + "\n\n" + scene_to_toml(scene));
-  });
-  write("hw.toml", [&](const std::string& p) {
-    write_text_atomic(p, "# Resolved hardware of:\n#   " + one_line(command) + "\n" + hw::hw_config_to_toml(config));
-  });
+  write("scene.toml", [&](const std::string& p) { write_text_atomic(p, scene_toml); });
+  write("hw.toml", [&](const std::string& p) { write_text_atomic(p, hw_toml); });
+  if (traces) traces->commit(files);
   SimRun run;
   run.command = command;
   run.scene_source = sa.scene_file.empty() ? "<default>" : sa.scene_file;
@@ -219,10 +271,14 @@ int run_sim(const RunArgs& args, const std::string& command) {
   run.config = &config;
   run.result = &result;
   run.check = check;
-  for (const std::string& p : files.paths()) run.outputs.push_back(fs::path(p).filename().string());
+  for (const std::string& p : files.paths()) {
+    const fs::path rel = fs::path(p).lexically_relative(sa.out);
+    run.outputs.push_back(!rel.empty() && *rel.begin() != ".." ? rel.string() : p);
+  }
   run.outputs.push_back("stats.json");
   write("stats.json", [&](const std::string& p) { write_text_atomic(p, sim_stats_json(run)); });
   files.commit();
+  if (out_dir) out_dir->keep();
 
   const double frame_s = double(result.cycles) / (config.clock_mhz() * 1e6);
   std::cout << "run: " << result.cycles << " cycles, " << num(frame_s * 1e3, 4) << " ms/frame, "
@@ -329,6 +385,43 @@ int run(int argc, char** argv) {
                       "Output directory: base_plane.exr, image.exr, image.png, scene.toml, hw.toml, stats.json")
       ->type_name("DIR")
       ->required();
+  TraceOptions& tr = runargs.trace;
+  CLI::Option* vcd_opt = run_cmd->add_option("--trace-vcd", tr.vcd,
+                                             "VCD waveform for GTKWave (a relative path is inside --out)")
+                             ->type_name("FILE")
+                             ->group("Traces (docs/traces.md)");
+  run_cmd->add_option("--trace-signals", tr.signals,
+                      "VCD signals: comma-separated glob patterns, e.g. 'pipe0.*,voxmem.m0.*' (default: all)")
+      ->type_name("PATTERNS")
+      ->needs(vcd_opt)
+      ->group("Traces (docs/traces.md)");
+  run_cmd->add_option("--trace-window", tr.window,
+                      "Cycles A:B (B exclusive; A: or :B open) of the VCD and the timeline (default: whole run)")
+      ->type_name("A:B")
+      ->group("Traces (docs/traces.md)");
+  run_cmd->add_option("--trace-max-mb", tr.max_mb,
+                      "Refuse a VCD that could exceed this many MB (it says what the whole frame would cost)")
+      ->type_name("MB")
+      ->default_val(2048)
+      ->needs(vcd_opt)
+      ->group("Traces (docs/traces.md)");
+  CLI::Option* tl_opt = run_cmd->add_option("--trace-timeline", tr.timeline,
+                                            "Perfetto / Chrome trace-event JSON (ui.perfetto.dev; relative: in --out)")
+                            ->type_name("FILE")
+                            ->group("Traces (docs/traces.md)");
+  run_cmd->add_option("--trace-counter-period", tr.counter_period,
+                      "Cycles per timeline counter sample (default 0: 1000-2000 samples over the window)")
+      ->type_name("N")
+      ->needs(tl_opt)
+      ->group("Traces (docs/traces.md)");
+  run_cmd->add_option("--trace-min-stall", tr.min_stall,
+                      "Leave timeline stall spans shorter than N cycles out (counted in its metadata; default 1)")
+      ->type_name("N")
+      ->needs(tl_opt)
+      ->group("Traces (docs/traces.md)");
+  run_cmd->add_option("--trace-csv", tr.csv, "Per-plane time series CSV (relative: in --out)")
+      ->type_name("FILE")
+      ->group("Traces (docs/traces.md)");
   run_cmd->footer("Exit 3 if --check finds a difference. On any error nothing is written.");
 
   std::string info_volume;

@@ -1,9 +1,13 @@
-# traces/: writers of every output file (images, summaries; traces later).
+# traces/: writers of every output file (images, summaries, traces).
 add_library(vpsim_outputs STATIC
   atomic_file.cpp    # write to a temporary name, rename into place
   image_io.cpp       # the one file that includes OpenImageIO
   summary.cpp        # JSON summaries
   run_summary.cpp    # stats.json of a hardware simulation
+  vcd_writer.cpp     # VCD waveforms of the chip's probes
+  timeline_writer.cpp  # Perfetto / Chrome trace-event timeline
+  slice_csv.cpp      # per-plane time series
+  trace_set.cpp      # the traces a run switches on: options, the chip observer
 )
 target_include_directories(vpsim_outputs PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(vpsim_outputs PRIVATE VPSIM_VERSION="${PROJECT_VERSION}")

@@ -82,21 +82,24 @@ void sync_directory_of(const std::string& path) {
   close(fd);
 }
 
-void write_all(const std::string& file, const std::string& text, const std::string& path_for_errors) {
-  const int fd = open(file.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
-  if (fd < 0) fail_io(path_for_errors, errno);
-  const char* p = text.data();
-  size_t left = text.size();
+// Returns 0 or the errno of the failed write.
+int write_fd(int fd, const char* p, size_t left) {
   while (left > 0) {
     const ssize_t n = write(fd, p, left);
     if (n < 0 && errno == EINTR) continue;
-    if (n < 0) {
-      const int err = errno;
-      close(fd);
-      fail_io(path_for_errors, err);
-    }
+    if (n < 0) return errno;
     p += n;
     left -= size_t(n);
+  }
+  return 0;
+}
+
+void write_all(const std::string& file, const std::string& text, const std::string& path_for_errors) {
+  const int fd = open(file.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+  if (fd < 0) fail_io(path_for_errors, errno);
+  if (const int err = write_fd(fd, text.data(), text.size())) {
+    close(fd);
+    fail_io(path_for_errors, err);
   }
   if (close(fd) != 0) fail_io(path_for_errors, errno);
 }
@@ -119,6 +122,44 @@ void with_atomic_file(const std::string& path, const std::function<void(const st
 
 void write_text_atomic(const std::string& path, const std::string& text) {
   with_atomic_file(path, [&](const std::string& tmp) { write_all(tmp, text, path); });
+}
+
+// --- AtomicStream ---
+AtomicStream::AtomicStream(std::string path) : path_(std::move(path)) {
+  tmp_ = path_ + ".tmp." + std::to_string(getpid());
+  slot_ = register_cleanup(tmp_);  // before the file exists, so a signal can never miss it
+  fd_ = open(tmp_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+  if (fd_ < 0) {
+    const int err = errno;
+    release_cleanup(slot_);
+    fail_io(path_, err);
+  }
+}
+
+AtomicStream::~AtomicStream() {
+  if (fd_ >= 0) close(fd_);
+  if (!committed_) unlink(tmp_.c_str());
+  release_cleanup(slot_);
+}
+
+void AtomicStream::flush() {
+  if (const int err = write_fd(fd_, buffer_.data(), buffer_.size())) fail_io(path_, err);
+  buffer_.clear();
+}
+
+void AtomicStream::commit() {
+  flush();
+  const int fd = fd_;
+  fd_ = -1;
+  if (fsync(fd) != 0) {
+    const int err = errno;
+    close(fd);
+    fail_io(path_, err);
+  }
+  if (close(fd) != 0) fail_io(path_, errno);
+  if (std::rename(tmp_.c_str(), path_.c_str()) != 0) fail_io(path_, errno);
+  committed_ = true;
+  sync_directory_of(path_);
 }
 
 // --- FileSet ---

@@ -5,8 +5,10 @@
 // SIGINT/SIGTERM handler can remove them before the process exits.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace vpsim {
@@ -21,6 +23,36 @@ void write_text_atomic(const std::string& path, const std::string& text);
 // temporary is removed and the error propagates (InputError naming `path`
 // for file-system failures).
 void with_atomic_file(const std::string& path, const std::function<void(const std::string& tmp_path)>& write);
+
+// A file written while a run goes on (a trace), which still appears whole or
+// not at all: the bytes go, buffered, to `<path>.tmp.<pid>`, registered for
+// the signal handler; commit() flushes, syncs and renames it into place. A
+// stream destroyed before commit() (an exception) removes its temporary.
+class AtomicStream {
+ public:
+  explicit AtomicStream(std::string path);  // creates the temporary (InputError naming `path`)
+  AtomicStream(const AtomicStream&) = delete;
+  AtomicStream& operator=(const AtomicStream&) = delete;
+  ~AtomicStream();
+
+  void write(std::string_view data) {
+    buffer_.append(data);
+    bytes_ += data.size();
+    if (buffer_.size() >= kFlushBytes) flush();
+  }
+  uint64_t bytes() const { return bytes_; }  // written so far
+  const std::string& path() const { return path_; }
+  void commit();  // add `path()` to the FileSet first, so that a later error removes it
+
+ private:
+  static constexpr size_t kFlushBytes = size_t(1) << 20;
+  void flush();
+  std::string path_, tmp_;
+  int fd_ = -1, slot_ = -1;
+  std::string buffer_;
+  uint64_t bytes_ = 0;
+  bool committed_ = false;
+};
 
 // Several files that appear together or not at all. Each is add()ed, then
 // written atomically by its own writer (added first, so that an interrupt
