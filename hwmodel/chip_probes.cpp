@@ -18,50 +18,62 @@ uint64_t estimated_cycles(const HwConfig& config, const FrameSetup& frame) {
 namespace {
 
 using sim::bits_for;
-constexpr unsigned kIndexBits = 32;  // plane, slice, beam, group, column: signed 32-bit integers
+using sim::signed_bits_for;
+
+// Expected changes per cycle (size estimates only), from a vp500 256^3 frame:
+// a group index moves every cycle, a beam every G cycles, activity toggles at
+// the few stalls, the memory side changes every few cycles.
+constexpr double kEveryCycle = 1.0, kPerBeam = 0.02, kPerPlane = 0.001, kActivity = 0.03, kFifo = 0.05,
+                 kMemory = 0.4, kBank = 0.005;
+
+// Widths of the signed position signals (-1: none, or the halo beam/column).
+struct Widths {
+  unsigned plane, slice, beam, group, column;
+};
 
 void add_activity(sim::ProbeSet& s, const std::string& unit, const Activity& a) {
   s.add_increase(unit + ".busy", 1, "did its work this cycle (valid and ready: the handshake fired)",
-                 [&a] { return a.busy; });
-  s.add_increase(unit + ".starved", 1, "no usable input (input not valid)", [&a] { return a.starved; });
-  s.add_increase(unit + ".blocked", 1, "output full (output not ready)", [&a] { return a.blocked; });
-  s.add_increase(unit + ".stalled", 1, "injected random stall", [&a] { return a.stalled; });
+                 [&a] { return a.busy; }, kActivity);
+  s.add_increase(unit + ".starved", 1, "no usable input (input not valid)", [&a] { return a.starved; }, kActivity);
+  s.add_increase(unit + ".blocked", 1, "output full (output not ready)", [&a] { return a.blocked; }, kActivity);
+  s.add_increase(unit + ".stalled", 1, "injected random stall", [&a] { return a.stalled; }, kActivity);
 }
 
 template <class T>
-void add_fifo(sim::ProbeSet& s, const sim::Fifo<T>& f, const std::string& name) {
-  s.add_level(name + ".count", bits_for(f.capacity()), "entries held", [&f] { return uint64_t(f.size()); });
+void add_fifo(sim::ProbeSet& s, const sim::Fifo<T>& f, const std::string& name, double rate = kFifo) {
+  s.add_level(name + ".count", bits_for(f.capacity()), "entries held", [&f] { return uint64_t(f.size()); }, rate);
   s.add_level(name + ".valid", 1, "holds an entry: the consumer may take it next cycle",
-              [&f] { return uint64_t(!f.empty()); });
-  s.add_level(name + ".ready", 1, "has a free slot next cycle", [&f] { return uint64_t(f.size() < f.capacity()); });
+              [&f] { return uint64_t(!f.empty()); }, rate);
+  s.add_level(name + ".ready", 1, "has a free slot next cycle",
+              [&f] { return uint64_t(f.size() < f.capacity()); }, rate);
 }
 
 // The position of the oldest group a FIFO holds (the one its consumer takes next).
 template <class G>
-void add_head(sim::ProbeSet& s, const sim::Fifo<G>& f, const std::string& name) {
-  s.add_signed(name + ".plane", kIndexBits, "plane of the oldest group held (-1: empty)",
-               [&f] { return f.peek() ? int64_t(f.peek()->pos.plane) : -1; });
-  s.add_signed(name + ".beam", kIndexBits, "beam j of the oldest group held (-1 is the halo beam)",
-               [&f] { return f.peek() ? int64_t(f.peek()->pos.j) : -1; });
-  s.add_signed(name + ".group", kIndexBits, "group g of the oldest group held (-1: empty)",
-               [&f] { return f.peek() ? int64_t(f.peek()->pos.g) : -1; });
+void add_head(sim::ProbeSet& s, const sim::Fifo<G>& f, const std::string& name, const Widths& w) {
+  s.add_signed(name + ".plane", w.plane, "plane of the oldest group held (-1: empty)",
+               [&f] { return f.peek() ? int64_t(f.peek()->pos.plane) : -1; }, kPerPlane);
+  s.add_signed(name + ".beam", w.beam, "beam j of the oldest group held (-1 is the halo beam)",
+               [&f] { return f.peek() ? int64_t(f.peek()->pos.j) : -1; }, kPerBeam);
+  s.add_signed(name + ".group", w.group, "group g of the oldest group held (-1: empty)",
+               [&f] { return f.peek() ? int64_t(f.peek()->pos.g) : -1; }, kEveryCycle);
 }
 
 // Lane q's view of a link: the sample-grid column of the oldest group held, and
 // whether the lane holds a sample (a column of the grid; for shaded groups, a
 // sample inside the volume).
 template <int P, class G>
-void add_lanes(sim::ProbeSet& s, const sim::Fifo<G>& f, const std::string& link, int columns) {
+void add_lanes(sim::ProbeSet& s, const sim::Fifo<G>& f, const std::string& link, int columns, const Widths& w) {
   for (int q = 0; q < P; ++q) {
     const std::string n = "pipe" + std::to_string(q) + "." + link;
-    s.add_signed(n + ".column", kIndexBits, "sample-grid column i of this lane in the oldest group held",
-                 [&f, q] { return f.peek() ? int64_t(-1 + f.peek()->pos.g * P + q) : -1; });
+    s.add_signed(n + ".column", w.column, "sample-grid column i of this lane in the oldest group held",
+                 [&f, q] { return f.peek() ? int64_t(-1 + f.peek()->pos.g * P + q) : -1; }, kEveryCycle);
     s.add_level(n + ".valid", 1, "this lane holds a sample", [&f, q, columns] {
       const G* g = f.peek();
       if (!g) return uint64_t(0);
       if constexpr (requires { g->valid; }) return uint64_t((g->valid >> q) & 1u);
       return uint64_t(-1 + g->pos.g * P + q <= columns);
-    });
+    }, kPerBeam);
   }
 }
 
@@ -104,100 +116,115 @@ std::unique_ptr<ChipProbes> make_chip_probes(const ChipParts<P>& c) {
   cp.bursts_requested = [&l = c.loader] { return l.requested_bursts(); };
 
   // ---- the chip and the interpolation module's sequencer
-  s.add_level("chip.cycle", 32, "pipeline clock cycle (low 32 bits)", [&k = c.clock] { return k.now & 0xffffffffu; });
+  const int ni = f.pdims[0], groups = c.slices.groups_per_beam();
+  const Widths w{signed_bits_for(uint64_t(f.planes)), signed_bits_for(uint64_t(f.pdims[2])),
+                 signed_bits_for(uint64_t(f.pdims[1]) + 1), signed_bits_for(uint64_t(groups)),
+                 signed_bits_for(uint64_t(groups) * P)};
+  s.add_level("chip.cycle", 32, "pipeline clock cycle (low 32 bits)", [&k = c.clock] { return k.now & 0xffffffffu; },
+              kEveryCycle);
   const auto& seq = c.sequencer;
   add_activity(s, "interp.sequencer", seq.activity);
-  s.add_signed("interp.sequencer.section", kIndexBits, "section being issued (one section: 0)", [] { return 0; });
-  s.add_signed("interp.sequencer.plane", kIndexBits, "sample plane being issued (-1: done)",
-               [&seq] { return seq.plane(); });
-  s.add_signed("interp.sequencer.slice", kIndexBits, "voxel slice t of that plane (-1: done)",
-               [&seq, &f] { return seq.plane() < 0 ? -1 : f.slice_of(seq.plane()); });
-  s.add_signed("interp.sequencer.beam", kIndexBits, "beam j to issue next (-1 .. Nj)", [&seq] { return seq.beam(); });
-  s.add_signed("interp.sequencer.group", kIndexBits, "group g to issue next", [&seq] { return seq.group(); });
+  s.add_signed("interp.sequencer.section", signed_bits_for(uint64_t(cp.sections)),
+               "section being issued (one section: 0)", [] { return 0; }, kPerPlane);
+  s.add_signed("interp.sequencer.plane", w.plane, "sample plane being issued (-1: done)",
+               [&seq] { return seq.plane(); }, kPerPlane);
+  s.add_signed("interp.sequencer.slice", w.slice, "voxel slice t of that plane (-1: done)",
+               [&seq, &f] { return seq.plane() < 0 ? -1 : f.slice_of(seq.plane()); }, kPerPlane);
+  s.add_signed("interp.sequencer.beam", w.beam, "beam j to issue next (-1 .. Nj)", [&seq] { return seq.beam(); },
+               kPerBeam);
+  s.add_signed("interp.sequencer.group", w.group, "group g to issue next", [&seq] { return seq.group(); },
+               kEveryCycle);
   s.add_level("interp.sequencer.planes_done", bits_for(uint64_t(f.planes)), "planes issued completely",
-              [&seq] { return uint64_t(seq.planes_read()); });
+              [&seq] { return uint64_t(seq.planes_read()); }, kPerPlane);
   add_fifo(s, c.columns, "link.columns");
-  add_head(s, c.columns, "link.columns");
+  add_head(s, c.columns, "link.columns", w);
   add_activity(s, "interp.lerp_i", c.interp_i.activity);
   add_fifo(s, c.lerped, "link.lerped_i");
-  add_head(s, c.lerped, "link.lerped_i");
+  add_head(s, c.lerped, "link.lerped_i", w);
   add_activity(s, "interp.lerp_jk", c.interp_jk.activity);
   add_fifo(s, c.interp_jk.beam_fifo(), "interp.beam_fifo");
-  add_head(s, c.interp_jk.beam_fifo(), "interp.beam_fifo");
+  add_head(s, c.interp_jk.beam_fifo(), "interp.beam_fifo", w);
   add_fifo(s, c.samples, "link.samples");
-  add_head(s, c.samples, "link.samples");
+  add_head(s, c.samples, "link.samples", w);
   // ---- gradient, shading, compositing
   add_activity(s, "gradient", c.gradient.activity);
   add_fifo(s, c.gradient.beam1(), "gradient.beam_fifo1");
-  add_head(s, c.gradient.beam1(), "gradient.beam_fifo1");
+  add_head(s, c.gradient.beam1(), "gradient.beam_fifo1", w);
   add_fifo(s, c.gradient.beam2(), "gradient.beam_fifo2");
   add_fifo(s, c.gradients, "link.gradients");
-  add_head(s, c.gradients, "link.gradients");
+  add_head(s, c.gradients, "link.gradients", w);
   add_activity(s, "shading", c.shader.activity);
   add_fifo(s, c.shaded, "link.shaded");
-  add_head(s, c.shaded, "link.shaded");
+  add_head(s, c.shaded, "link.shaded", w);
   add_activity(s, "compositing", c.compositor.activity);
   s.add_level("compositing.flushing", 1, "finishing rays into the base-plane memory",
-              [&k = c.compositor] { return uint64_t(k.flushing()); });
+              [&k = c.compositor] { return uint64_t(k.flushing()); }, kPerPlane);
   s.add_level("compositing.rays_flushed", bits_for(uint64_t(f.base_width) * uint64_t(f.base_height)),
-              "rays finished into the base-plane memory", [&k = c.compositor] { return uint64_t(k.flushed()); });
+              "rays finished into the base-plane memory", [&k = c.compositor] { return uint64_t(k.flushed()); },
+              kPerPlane);
   const auto& states = c.compositor.states();
   s.add_increase("compositor.ray_states.reads", bits_for(P), "ray-state reads this cycle",
-                 [&states] { return states.reads(); });
+                 [&states] { return states.reads(); }, kPerBeam);
   s.add_increase("compositor.ray_states.writes", bits_for(P), "ray-state writes this cycle",
-                 [&states] { return states.writes(); });
+                 [&states] { return states.writes(); }, kPerBeam);
   // ---- the pipelines, lane by lane
-  const int ni = f.pdims[0];
-  add_lanes<P>(s, c.columns, "columns", ni);
-  add_lanes<P>(s, c.lerped, "lerped_i", ni);
-  add_lanes<P>(s, c.samples, "samples", ni);
-  add_lanes<P>(s, c.gradients, "gradients", ni);
-  add_lanes<P>(s, c.shaded, "shaded", ni);
+  add_lanes<P>(s, c.columns, "columns", ni, w);
+  add_lanes<P>(s, c.lerped, "lerped_i", ni, w);
+  add_lanes<P>(s, c.samples, "samples", ni, w);
+  add_lanes<P>(s, c.gradients, "gradients", ni, w);
+  add_lanes<P>(s, c.shaded, "shaded", ni, w);
   // ---- slice memories and the loader
   for (int q = 0; q < P; ++q) {
     const auto& bank = c.slices.bank(q);
     const std::string n = "slices.bank" + std::to_string(q);
     s.add_increase(n + ".reads", bits_for(4), "voxel reads this cycle (the sequencer's four slices)",
-                   [&bank] { return bank.reads(); });
+                   [&bank] { return bank.reads(); }, kActivity);
     s.add_increase(n + ".writes", bits_for(SliceMemory::kWritePorts), "voxel writes this cycle (the loader)",
-                   [&bank] { return bank.writes(); });
+                   [&bank] { return bank.writes(); }, kMemory);
   }
   const auto& ld = c.loader;
   const int slots = c.slices.slots();
   const auto slots_used = [&ld] { return uint64_t(ld.slices_allocated() - std::min(ld.slices_allocated(), ld.slices_released())); };
-  s.add_level("loader.slots_used", bits_for(uint64_t(slots)), "slice slots holding a slice still needed", slots_used);
+  s.add_level("loader.slots_used", bits_for(uint64_t(slots)), "slice slots holding a slice still needed", slots_used,
+              kPerPlane);
   s.add_level("loader.slices_complete", bits_for(uint64_t(slots)), "of those, slices wholly on chip", [&ld] {
     uint64_t n = 0;
     for (int k = std::max(0, ld.slices_released()); k < ld.slices_allocated(); ++k) n += ld.complete(ld.order()[size_t(k)]);
     return n;
-  });
+  }, kPerPlane);
   s.add_level("loader.write_buffer", 16, "voxel writes waiting in the de-skew buffer",
-              [&ld] { return uint64_t(ld.write_buffer()); });
-  s.add_level("loader.request_queue", 32, "bursts queued, not yet requested", [&ld] { return uint64_t(ld.queued_bursts()); });
-  s.add_increase("loader.request", 1, "a burst request issued this cycle", [&ld] { return ld.requested_bursts(); });
+              [&ld] { return uint64_t(ld.write_buffer()); }, kMemory);
+  s.add_level("loader.request_queue", bits_for(2 * uint64_t(mem.mapper().bursts())), "bursts queued, not yet requested",
+              [&ld] { return uint64_t(ld.queued_bursts()); }, kMemory);
+  s.add_increase("loader.request", 1, "a burst request issued this cycle", [&ld] { return ld.requested_bursts(); },
+                 kMemory);
   // ---- the voxel memory
-  add_fifo(s, mem.response_fifo(), "voxmem.responses");
+  add_fifo(s, mem.response_fifo(), "voxmem.responses", kMemory);
   const unsigned per_tick = unsigned((mc.mem_ratio() + mc.pipe_ratio() - 1) / mc.pipe_ratio());
   const unsigned cmd_bits = bits_for(per_tick);
   for (unsigned m = 0; m < mem.modules(); ++m) {
     const std::string n = "voxmem.m" + std::to_string(m);
     const VoxelMemory::Counters& k = mem.counters(m);
-    add_fifo(s, mem.request_fifo(m), n + ".requests");
+    add_fifo(s, mem.request_fifo(m), n + ".requests", kMemory);
     s.add_level(n + ".queued", bits_for(mc.queue_depth), "requests in the controller's queue",
-                [&mem, m] { return uint64_t(mem.queued(m)); });
+                [&mem, m] { return uint64_t(mem.queued(m)); }, kMemory);
     s.add_level(n + ".in_flight", bits_for(mc.return_depth), "READs issued, data not yet delivered",
-                [&mem, m] { return uint64_t(mem.in_flight(m)); });
-    s.add_level(n + ".refresh_due", 8, "REFRESHes owed", [&mem, m] { return uint64_t(std::min(255u, mem.refresh_due(m))); });
-    s.add_increase(n + ".busy", 1, "a request queued or in flight", [&k] { return k.busy; });
-    s.add_increase(n + ".act", cmd_bits, "ACTIVATE commands this pipeline cycle", [&k] { return k.activates; });
+                [&mem, m] { return uint64_t(mem.in_flight(m)); }, kMemory);
+    s.add_level(n + ".refresh_due", 8, "REFRESHes owed",
+                [&mem, m] { return uint64_t(std::min(255u, mem.refresh_due(m))); }, kBank);
+    s.add_increase(n + ".busy", 1, "a request queued or in flight", [&k] { return k.busy; }, kActivity);
+    s.add_increase(n + ".act", cmd_bits, "ACTIVATE commands this pipeline cycle", [&k] { return k.activates; }, kBank);
     s.add_increase(n + ".read", cmd_bits, "READ commands this pipeline cycle",
-                   [&k] { return k.row_hits + k.row_misses; });
-    s.add_increase(n + ".pre", cmd_bits, "PRECHARGE commands this pipeline cycle", [&k] { return k.precharges; });
-    s.add_increase(n + ".ref", cmd_bits, "REFRESH commands this pipeline cycle", [&k] { return k.refreshes; });
+                   [&k] { return k.row_hits + k.row_misses; }, kMemory);
+    s.add_increase(n + ".pre", cmd_bits, "PRECHARGE commands this pipeline cycle", [&k] { return k.precharges; },
+                   kBank);
+    s.add_increase(n + ".ref", cmd_bits, "REFRESH commands this pipeline cycle", [&k] { return k.refreshes; }, kBank);
     for (unsigned b = 0; b < mc.banks; ++b) {
       const std::string bn = n + ".bank" + std::to_string(b);
-      s.add_level(bn + ".open", 1, "a row is open (activated)", [&mem, m, b] { return uint64_t(mem.open_row(m, b) >= 0); });
-      s.add_signed(bn + ".row", kIndexBits, "the open row (-1: precharged)", [&mem, m, b] { return mem.open_row(m, b); });
+      s.add_level(bn + ".open", 1, "a row is open (activated)",
+                  [&mem, m, b] { return uint64_t(mem.open_row(m, b) >= 0); }, kBank);
+      s.add_signed(bn + ".row", signed_bits_for(mc.rows_per_bank()), "the open row (-1: precharged)",
+                   [&mem, m, b] { return mem.open_row(m, b); }, kBank);
     }
   }
 

@@ -29,27 +29,33 @@ struct Probe {
   Kind kind = Kind::Level;
   std::string description;
   std::function<uint64_t()> read;  // Level: the value; Increase: the counter's total
+  double rate = 0.1;  // expected changes per cycle: a hint for trace-size estimates only
 };
 
-// Bits needed to hold 0 .. max.
+// Bits needed to hold 0 .. max, and -1 .. max in two's complement.
 inline unsigned bits_for(uint64_t max) {
   unsigned b = 1;
   while (b < 64 && (max >> b) != 0) ++b;
   return b;
 }
+inline unsigned signed_bits_for(uint64_t max) { return bits_for(max) + 1; }
 
 class ProbeSet {
  public:
-  void add_level(std::string name, unsigned width, std::string description, std::function<uint64_t()> read) {
-    add({std::move(name), width, false, Probe::Kind::Level, std::move(description), std::move(read)});
+  // `rate`: how often the value is expected to change, per cycle (size estimates only).
+  void add_level(std::string name, unsigned width, std::string description, std::function<uint64_t()> read,
+                 double rate = 0.1) {
+    add({std::move(name), width, false, Probe::Kind::Level, std::move(description), std::move(read), rate});
   }
   // A signed level: the getter's int64 in two's complement of `width` bits.
-  void add_signed(std::string name, unsigned width, std::string description, std::function<int64_t()> read) {
+  void add_signed(std::string name, unsigned width, std::string description, std::function<int64_t()> read,
+                  double rate = 0.1) {
     add({std::move(name), width, true, Probe::Kind::Level, std::move(description),
-         [r = std::move(read)] { return uint64_t(r()); }});
+         [r = std::move(read)] { return uint64_t(r()); }, rate});
   }
-  void add_increase(std::string name, unsigned width, std::string description, std::function<uint64_t()> total) {
-    add({std::move(name), width, false, Probe::Kind::Increase, std::move(description), std::move(total)});
+  void add_increase(std::string name, unsigned width, std::string description, std::function<uint64_t()> total,
+                    double rate = 0.1) {
+    add({std::move(name), width, false, Probe::Kind::Increase, std::move(description), std::move(total), rate});
   }
 
   const std::vector<Probe>& probes() const { return probes_; }

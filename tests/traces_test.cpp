@@ -23,6 +23,7 @@
 #include "hwmodel/chip.h"
 #include "tests/vcd_check.h"
 #include "traces/trace_set.h"
+#include "traces/vcd_writer.h"
 
 namespace vpsim {
 namespace {
@@ -204,12 +205,34 @@ TEST_F(Traces, VcdRefusesWhatWouldExceedTheLimit) {
   o.vcd = "big.vcd";
   o.max_mb = 1;
   try {
-    simulate(o);
+    simulate(o, {}, "builtin:sphere?n=40");  // refused before cycle 0
     FAIL() << "expected a refusal";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("--trace-max-mb"), std::string::npos) << e.what();
   }
   EXPECT_FALSE(fs::exists(dir_ / "big.vcd"));
+  for (const auto& entry : fs::directory_iterator(dir_)) ADD_FAILURE() << "left behind: " << entry.path();
+}
+
+// A trace that outgrows its estimate stops at the limit while the run goes on.
+TEST_F(Traces, VcdStopsAtTheLimitWhileWriting) {
+  sim::ProbeSet probes;
+  uint64_t now = 0;
+  probes.add_level("t.fast", 64, "changes every cycle but claims not to", [&] { return now * 0x9e3779b97f4a7c15ull; },
+                   0.0);
+  VcdOptions o;
+  o.path = (dir_ / "grow.vcd").string();
+  o.max_bytes = 1000000;
+  try {
+    VcdWriter w(o);
+    std::ostringstream notes;
+    w.attach(probes, 125, 1000, notes);
+    for (; now < 100000; ++now) w.cycle(now);
+    FAIL() << "expected the limit to stop the trace";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("--trace-max-mb 1"), std::string::npos) << e.what();
+    EXPECT_LT(now, 20000u);
+  }
   for (const auto& entry : fs::directory_iterator(dir_)) ADD_FAILURE() << "left behind: " << entry.path();
 }
 
@@ -430,7 +453,8 @@ TEST_F(Traces, BadTraceFlagsExit2NamingTheFlag) {
       {" --trace-vcd /nonexistent/dir/w.vcd", "/nonexistent/dir/w.vcd"},
   };
   for (const auto& [flags, named] : cases) {
-    const Result r = vpsim(std::string(kSmall) + o + flags, dir_);
+    const bool big = named == "--trace-max-mb" && flags.find(" 1") != std::string::npos;  // over 1 MB
+    const Result r = vpsim((big ? std::string("run --volume 'builtin:sphere?n=40'") : std::string(kSmall)) + o + flags, dir_);
     EXPECT_EQ(r.code, 2) << flags << ": " << r.err;
     EXPECT_NE(r.err.find(named), std::string::npos) << flags << ": " << r.err;
     EXPECT_FALSE(fs::exists(out)) << flags << ": an output directory was left behind";

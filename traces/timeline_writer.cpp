@@ -148,10 +148,7 @@ void TimelineWriter::close_stall(Unit& u, uint64_t end) {
     dropped_cycles_ += end - u.state_start;
     return;
   }
-  const std::string& cause = u.state == kStarved ? u.trace->starved
-                             : u.state == kBlocked ? u.trace->blocked
-                                                   : std::string("injected random stall");
-  span(kUnitsPid, u.tid_stalls, kStateName[u.state], u.state_start, end, ",\"cause\":" + quoted(cause));
+  span(kUnitsPid, u.tid_stalls, kStateName[u.state], u.state_start, end, "");  // causes: in the metadata
 }
 
 void TimelineWriter::close_plane(Unit& u) {
@@ -218,6 +215,11 @@ void TimelineWriter::finish(uint64_t cycles) {
   meta["cycles"] = cycles;
   meta["clock_mhz"] = probes_->clock_mhz;
   meta["counter_period_cycles"] = period_;
+  nlohmann::json causes = nlohmann::json::object();
+  for (const Unit& u : units_)
+    causes[u.trace->name] = {{"starved", u.trace->starved}, {"blocked", u.trace->blocked},
+                             {"stalled", "injected random stall"}};
+  meta["stall_causes"] = causes;
   meta["stall_spans"] = {{"min_cycles", options_.min_stall},
                          {"dropped", dropped_},
                          {"dropped_cycles", dropped_cycles_},

@@ -4,8 +4,9 @@
 // Process 1 "pipeline units": per unit two tracks (threads): "<unit> planes",
 // one complete ("X") span per sample plane it worked on (first to last busy
 // cycle on that plane; args: its busy/starved/blocked/stalled cycles), and
-// "<unit> stalls", one span per run of consecutive cycles with the same
-// cause (starved, blocked, stalled; args: the cause); plus a "sections" track.
+// "<unit> stalls", one span per run of consecutive cycles in the same state
+// (starved, blocked, stalled; what each means for the unit is in the
+// metadata's "stall_causes"); plus a "sections" track.
 // Process 2 "buffers and memory": counters ("C"), one sample per period: the
 // mean fill of every buffer, the voxel memory's bandwidth, row-hit fraction
 // and commands, and each unit's busy fraction.

@@ -125,16 +125,20 @@ void VcdWriter::attach(const sim::ProbeSet& probes, double clock_mhz, uint64_t e
   h += "$enddefinitions $end\n";
   stream_.write(h);
 
-  // The bound: every signal changing in every cycle, and a time stamp per cycle.
+  // The bound: every signal changing in every cycle, and a time stamp per cycle;
+  // the estimate: each at its expected rate (but a time stamp in every cycle).
   uint64_t per_cycle = 0, dump = 0;
+  double rated = 0;
   for (size_t k = 0; k < n; ++k) {
-    const unsigned w = sampler_->probe(k).width;
-    const uint64_t b = (w == 1 ? 1 : w + 2) + ids_[k].size() + 1;
+    const sim::Probe& p = sampler_->probe(k);
+    const uint64_t b = (p.width == 1 ? 1 : p.width + 2) + ids_[k].size() + 1;
     per_cycle += b;
     dump += b;
+    rated += std::min(1.0, p.rate) * double(b);
   }
-  const uint64_t far = (estimated_cycles * 4 + 1000000) * time_num_ / time_den_;
-  per_cycle_bytes_ = per_cycle + 2 + std::to_string(far).size();
+  const uint64_t stamp = 2 + std::to_string((estimated_cycles * 4 + 1000000) * time_num_ / time_den_).size();
+  per_cycle_bytes_ = per_cycle + stamp;
+  expected_per_cycle_ = rated + double(stamp);
   header_bytes_ = h.size() + dump + 32;
 
   const bool open_end = options_.end == UINT64_MAX;
@@ -143,11 +147,12 @@ void VcdWriter::attach(const sim::ProbeSet& probes, double clock_mhz, uint64_t e
   notes << "trace: vcd: " << n << " of " << probes.size() << " signals, "
         << (open_end ? "cycles " + std::to_string(options_.begin) + " to the end (~" + cycles_text(window) + ")"
                      : "cycles " + std::to_string(options_.begin) + " .. " + std::to_string(options_.end - 1))
-        << ": at most " << mb(bound(window)) << " (every signal changing every cycle; typically a tenth of it); "
-        << "a whole frame (~" << cycles_text(estimated_cycles) << ") at most " << mb(bound(estimated_cycles)) << "\n";
-  if (bound(window) > options_.max_bytes)
-    fail_input("--trace-vcd " + options_.path + ": up to " + mb(bound(window)) + " for " + std::to_string(window) +
-               " cycles of " + std::to_string(n) + " signals exceeds --trace-max-mb " +
+        << ": ~" << mb(expected(window)) << " expected, " << mb(bound(window))
+        << " at most (every signal changing every cycle); a whole frame (~" << cycles_text(estimated_cycles)
+        << "): ~" << mb(expected(estimated_cycles)) << " expected, " << mb(bound(estimated_cycles)) << " at most\n";
+  if (expected(window) > options_.max_bytes)
+    fail_input("--trace-vcd " + options_.path + ": ~" + mb(expected(window)) + " expected for " +
+               cycles_text(window) + " of " + std::to_string(n) + " signals exceeds --trace-max-mb " +
                std::to_string(options_.max_bytes / 1000000) +
                ": choose cycles with --trace-window A:B, fewer signals with --trace-signals, or raise --trace-max-mb");
   if (options_.begin == 0) sampler_->start();

@@ -8,9 +8,10 @@
 // modelled clock ($timescale 1 ns, or 1 ps when the period is not whole ns).
 // `#0` and `$dumpvars` with every value come first, then only the changes.
 //
-// Before anything is written the size is bounded (every selected signal
-// changing every cycle) and reported; a bound above the limit is refused, and
-// so is a file that grows past it anyway (the window ran longer than estimated).
+// Before anything is written the size is estimated (at the probes' expected
+// change rates, and at most: every signal changing every cycle) and reported;
+// an estimate above the limit is refused, and so is a file that grows past it
+// anyway while the run goes on.
 #pragma once
 
 #include <cstdint>
@@ -50,8 +51,11 @@ class VcdWriter {
   void finish(uint64_t cycles);  // InputError if the window held no cycle of the run
   AtomicStream& stream() { return stream_; }
 
-  // Bytes at most for `cycles` cycles of the selected signals (header included).
+  // Bytes for `cycles` cycles of the selected signals, header included: at
+  // most (every signal changing every cycle), and expected (at the probes'
+  // change rates, measured on a vp500 frame; within 2x of the real size).
   uint64_t bound(uint64_t cycles) const { return header_bytes_ + cycles * per_cycle_bytes_; }
+  uint64_t expected(uint64_t cycles) const { return header_bytes_ + uint64_t(double(cycles) * expected_per_cycle_); }
 
  private:
   void dump(uint64_t now);
@@ -66,6 +70,7 @@ class VcdWriter {
   bool dumped_ = false;
   uint64_t time_num_ = 1, time_den_ = 1;  // time units per cycle, as a fraction
   uint64_t header_bytes_ = 0, per_cycle_bytes_ = 0;
+  double expected_per_cycle_ = 0;
   std::string line_;
 };
 
