@@ -144,6 +144,18 @@ TEST_F(Traces, VcdIsValidAndItsSignalsAddUpToTheStats) {
   EXPECT_EQ(double(reads), r.stat("voxmem.row_hits") + r.stat("voxmem.row_misses"));
   EXPECT_EQ(double(acts), r.stat("voxmem.activates"));
   EXPECT_EQ(double(test::integrate(f.changes.at("loader.request"), end, period)), r.stat("loader.bursts_requested"));
+  // The GTKWave save file beside it shows only signals the VCD declares, by GTKWave's names.
+  std::set<std::string> gtkwave_names;
+  for (const auto& [id, v] : f.vars)
+    gtkwave_names.insert(v.type == "wire" && v.width > 1 ? v.name + "[" + std::to_string(v.width - 1) + ":0]" : v.name);
+  std::istringstream save(slurp(dir_ / "all.gtkw"));
+  size_t shown = 0;
+  for (std::string line; std::getline(save, line);) {
+    if (line.empty() || std::string("@[*-").find(line[0]) != std::string::npos) continue;
+    EXPECT_TRUE(gtkwave_names.count(line)) << line;
+    ++shown;
+  }
+  EXPECT_GT(shown, 30u);
   // Every lane and unit has its scope.
   for (const char* n : {"pipe0.shaded.valid", "pipe3.columns.column", "link.samples.count", "voxmem.m2.bank1.row",
                         "interp.sequencer.beam", "slices.bank0.reads", "gradient.beam_fifo2.count"})
@@ -424,7 +436,8 @@ TEST_F(Traces, RunWritesEveryTraceInsideOut) {
                              "--trace-timeline t.json --trace-csv s.csv",
                          dir_);
   ASSERT_EQ(r.code, 0) << r.err;
-  for (const char* f : {"w.vcd", "t.json", "s.csv", "hw.toml", "stats.json"}) EXPECT_TRUE(fs::exists(out / f)) << f;
+  for (const char* f : {"w.vcd", "w.gtkw", "t.json", "s.csv", "hw.toml", "stats.json"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
   EXPECT_NE(r.err.find("trace: vcd:"), std::string::npos) << r.err;
   const json stats = json::parse(slurp(out / "stats.json"));
   for (const char* f : {"w.vcd", "t.json", "s.csv"})

@@ -102,7 +102,10 @@ void TraceSet::commit(FileSet& files) {
     s.commit();
     notes_ << "trace: " << what << ": " << s.path() << ", " << human_bytes(double(s.bytes())) << "\n";
   };
-  if (vcd_) done(vcd_->stream(), "vcd");
+  if (vcd_) {
+    done(vcd_->stream(), "vcd");
+    done(vcd_->save_file(), "vcd view for GTKWave");
+  }
   if (timeline_)
     done(timeline_->stream(), "timeline (" + std::to_string(timeline_->events()) + " events, counters every " +
                                   std::to_string(timeline_->counter_period()) + " cycles)");

@@ -3,6 +3,8 @@
 #include <fnmatch.h>
 
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
 #include <map>
 #include <ostream>
 
@@ -80,7 +82,67 @@ std::vector<size_t> select_signals(const sim::ProbeSet& probes, const std::strin
   return out;
 }
 
-VcdWriter::VcdWriter(VcdOptions options) : options_(std::move(options)), stream_(options_.path) {}
+namespace {
+std::string save_file_path(const std::string& vcd) {
+  const std::filesystem::path p(vcd);
+  return (p.extension() == ".vcd" ? std::filesystem::path(p).replace_extension(".gtkw") : std::filesystem::path(vcd + ".gtkw"))
+      .string();
+}
+}  // namespace
+
+VcdWriter::VcdWriter(VcdOptions options)
+    : options_(std::move(options)), stream_(options_.path), save_(save_file_path(options_.path)) {}
+
+// The signals shown when the save file opens, under headings; those not
+// selected are left out, every other one is a click away in GTKWave's tree.
+void VcdWriter::write_save_file() {
+  std::map<std::string, size_t> by_name;
+  for (size_t k = 0; k < sampler_->size(); ++k) by_name[sampler_->probe(k).name] = k;
+  const double period = double(time_num_) / double(time_den_);  // time units per cycle
+  const uint64_t shown = std::min<uint64_t>(options_.end - options_.begin, 400);  // about six beams at 256^3
+  std::string t = "[*] GTKWave save file written by vpsim with " + options_.path +
+                  ": gtkwave <that file> <this file>\n[dumpfile] \"" +
+                  std::filesystem::absolute(options_.path).string() + "\"\n[timestart] 0\n[size] 1400 900\n[pos] -1 -1\n";
+  char zoom[64];  // GTKWave's zoom: about 4 * 2^-z time units across this window
+  std::snprintf(zoom, sizeof zoom, "*%.6f", -std::log2(double(shown) * period / 4.0));
+  t += std::string(zoom) + " -1 -1 -1 -1 -1 -1 -1 -1 -1 -1 -1 -1 -1 -1 -1 -1 -1 -1 -1 -1 -1 -1 -1 -1 -1 -1 -1\n";
+  t += "[sst_width] 260\n[signals_width] 300\n[sst_expanded] 1\n[sst_vpaned_height] 300\n";
+  const auto group = [&](const std::string& heading, const std::vector<std::string>& names) {
+    std::string body;
+    for (const std::string& n : names) {
+      const auto it = by_name.find(n);
+      if (it == by_name.end()) continue;
+      const sim::Probe& p = sampler_->probe(it->second);
+      // flags: 28 binary, 24 decimal, 420 signed decimal; GTKWave names wire vectors with their range
+      if (p.is_signed) body += "@420\n" + n + "\n";
+      else if (p.width == 1) body += "@28\n" + n + "\n";
+      else body += "@24\n" + n + "[" + std::to_string(p.width - 1) + ":0]\n";
+    }
+    if (!body.empty()) t += "@200\n-" + heading + "\n" + body;
+  };
+  group("cycle", {"chip.cycle"});
+  group("sequencer: plane, beam, group issued", {"interp.sequencer.busy", "interp.sequencer.starved",
+                                                 "interp.sequencer.blocked", "interp.sequencer.plane",
+                                                 "interp.sequencer.slice", "interp.sequencer.beam",
+                                                 "interp.sequencer.group"});
+  for (const char* u : {"interp.lerp_i", "interp.lerp_jk", "gradient", "shading", "compositing"}) {
+    const std::string n = u;
+    group(n + ": busy / starved / blocked / stalled",
+          {n + ".busy", n + ".starved", n + ".blocked", n + ".stalled"});
+  }
+  group("links: entries held", {"link.columns.count", "link.lerped_i.count", "interp.beam_fifo.count",
+                                "link.samples.count", "gradient.beam_fifo1.count", "link.gradients.count",
+                                "link.shaded.count"});
+  group("lane 0: columns in flight", {"pipe0.columns.column", "pipe0.samples.column", "pipe0.shaded.column",
+                                      "pipe0.shaded.valid"});
+  group("slice memories and loader", {"loader.slots_used", "loader.slices_complete", "loader.request",
+                                      "loader.write_buffer", "slices.bank0.reads", "slices.bank0.writes"});
+  group("voxel memory module 0", {"voxmem.responses.count", "voxmem.m0.requests.count", "voxmem.m0.queued",
+                                  "voxmem.m0.in_flight", "voxmem.m0.act", "voxmem.m0.read", "voxmem.m0.pre",
+                                  "voxmem.m0.ref", "voxmem.m0.bank0.row", "voxmem.m0.bank1.row",
+                                  "voxmem.m0.bank2.row", "voxmem.m0.bank3.row"});
+  save_.write(t);
+}
 
 void VcdWriter::attach(const sim::ProbeSet& probes, double clock_mhz, uint64_t estimated_cycles, std::ostream& notes) {
   sampler_.emplace(probes, select_signals(probes, options_.signals, "--trace-signals"));
@@ -155,6 +217,7 @@ void VcdWriter::attach(const sim::ProbeSet& probes, double clock_mhz, uint64_t e
                cycles_text(window) + " of " + std::to_string(n) + " signals exceeds --trace-max-mb " +
                std::to_string(options_.max_bytes / 1000000) +
                ": choose cycles with --trace-window A:B, fewer signals with --trace-signals, or raise --trace-max-mb");
+  write_save_file();
   if (options_.begin == 0) sampler_->start();
 }
 

@@ -8,6 +8,9 @@
 // modelled clock ($timescale 1 ns, or 1 ps when the period is not whole ns).
 // `#0` and `$dumpvars` with every value come first, then only the changes.
 //
+// Beside it goes a GTKWave save file that opens it with the pipeline's main
+// signals on screen: `gtkwave trace.vcd trace.gtkw`.
+//
 // Before anything is written the size is estimated (at the probes' expected
 // change rates, and at most: every signal changing every cycle) and reported;
 // an estimate above the limit is refused, and so is a file that grows past it
@@ -50,6 +53,9 @@ class VcdWriter {
   }
   void finish(uint64_t cycles);  // InputError if the window held no cycle of the run
   AtomicStream& stream() { return stream_; }
+  // The GTKWave save file beside the VCD (`trace.gtkw` for `trace.vcd`): the main
+  // signals of the pipeline in groups, zoomed to the window's first cycles.
+  AtomicStream& save_file() { return save_; }
 
   // Bytes for `cycles` cycles of the selected signals, header included: at
   // most (every signal changing every cycle), and expected (at the probes'
@@ -62,8 +68,10 @@ class VcdWriter {
   void write_time(uint64_t now);
   void write_value(size_t k, uint64_t v);
 
+  void write_save_file();
+
   VcdOptions options_;
-  AtomicStream stream_;
+  AtomicStream stream_, save_;
   std::optional<sim::ProbeSampler> sampler_;
   std::vector<std::string> ids_;
   std::vector<uint64_t> last_;
