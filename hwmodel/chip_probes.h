@@ -46,7 +46,10 @@ struct ChipProbes {
   const VoxelMemory* memory = nullptr;
   double clock_mhz = 0;
   int pipelines = 0, planes = 0;
-  int sections = 1;                    // one until the chip sections the base plane
+  // Sectioning: `sections` sections of `planes` planes each; planes_issued counts
+  // across them (the per-plane CSV has planes x sections rows). One until the chip
+  // sections the base plane.
+  int sections = 1;
   std::function<int()> section;        // the section the sequencer is issuing
   std::function<int()> planes_issued;  // planes the sequencer has issued completely
   std::vector<int> plane_order;        // plane by issue index (compositing order)

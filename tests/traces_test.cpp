@@ -413,6 +413,24 @@ TEST_F(Traces, TracingChangesNoCycleStatOrBit) {
   }
 }
 
+TEST_F(Traces, IdenticalRunsGiveIdenticalTraces) {
+  hw::HwConfig h;
+  h.stall_rate = 0.03;
+  std::string first[3];
+  for (int run = 0; run < 2; ++run) {
+    TraceOptions o;
+    o.vcd = "v" + std::to_string(run) + ".vcd";
+    o.timeline = "t" + std::to_string(run) + ".json";
+    o.csv = "s" + std::to_string(run) + ".csv";
+    simulate(o, h);
+    const std::string files[3] = {slurp(dir_ / o.vcd), slurp(dir_ / o.timeline), slurp(dir_ / o.csv)};
+    for (int k = 0; k < 3; ++k) {
+      if (run == 0) first[k] = files[k];
+      else EXPECT_TRUE(files[k] == first[k]) << "trace " << k << " differs between identical runs";
+    }
+  }
+}
+
 // ------------------------------------------------------------------ the command
 
 struct Result {

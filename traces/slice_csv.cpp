@@ -101,7 +101,7 @@ void SliceCsvWriter::write_row(uint64_t end) {
 void SliceCsvWriter::row_end(uint64_t end) {
   const int issued = probes_->planes_issued();
   // The last plane's row waits for the end of the frame.
-  if (issued < probes_->planes) {
+  if (issued < probes_->planes * probes_->sections) {
     write_row(end);
     row_section_ = probes_->section();
   }
@@ -109,7 +109,7 @@ void SliceCsvWriter::row_end(uint64_t end) {
 }
 
 void SliceCsvWriter::finish(uint64_t cycles) {
-  issued_ = probes_->planes - 1;
+  issued_ = probes_->planes * probes_->sections - 1;
   write_row(cycles);
   stream_.write("# total: " + std::to_string(cycles) + " cycles in " + std::to_string(rows_) + " rows\n");
 }
