@@ -2,7 +2,10 @@
 // also through GTKWave's vcd2fst / fst2vcd; selection by signal pattern and
 // cycle window; bad flags exit 2 naming the flag; and tracing changes no cycle,
 // statistic or bit.
+#include <fcntl.h>
+#include <signal.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <gtest/gtest.h>
 
@@ -462,6 +465,33 @@ TEST_F(Traces, RunWritesEveryTraceInsideOut) {
     EXPECT_NE(std::find(stats["outputs"].begin(), stats["outputs"].end(), f), stats["outputs"].end()) << f;
   for (const auto& e : fs::directory_iterator(out))
     EXPECT_EQ(e.path().string().find(".tmp."), std::string::npos) << e.path();
+}
+
+TEST_F(Traces, InterruptWhileTracingLeavesNoFile) {
+  const fs::path out = dir_ / "o";
+  const pid_t pid = fork();
+  if (pid == 0) {  // async-signal-safe calls only until exec
+    const int devnull = open("/dev/null", O_WRONLY);
+    dup2(devnull, 1);
+    dup2(devnull, 2);
+    execl(VPSIM_BINARY, "vpsim", "run", "--volume", "builtin:shepp-logan?n=128&bits=12", "--out", out.c_str(),
+          "--trace-vcd", "t.vcd", "--trace-timeline", "t.json", "--trace-csv", "s.csv", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // The traces' temporaries appear before cycle 0: interrupt the run as soon as they do.
+  bool streaming = false;
+  for (int i = 0; i < 6000 && !streaming; ++i) {
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(out, ec)) streaming |= e.path().string().find(".tmp.") != std::string::npos;
+    if (!streaming) usleep(5000);
+  }
+  kill(pid, SIGINT);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(streaming) << "the traced run never started";
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 130) << status;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(out, ec)) ADD_FAILURE() << "left behind: " << e.path();
 }
 
 TEST_F(Traces, BadTraceFlagsExit2NamingTheFlag) {
