@@ -48,6 +48,7 @@ class Compositor {
   void tick(sim::Fifo<ShadedGroup<P>>& in);
   bool done() const { return finished_; }
   const Image& base_plane() const { return base_; }
+  bool finishing() const { return finishing_; }  // for traces: the last section's rays are being finished
   sim::Sram<ops::RayState>& states() { return states_; }
   Activity activity;
   uint64_t composites = 0, samples = 0;

@@ -32,6 +32,11 @@ class Sequencer {
   bool done() const { return section_ == sections_; }
   int planes_read() const { return section_ * int(planes_.size()) + plane_index_; }  // over all sections
   int quantities() const { return nq_; }
+  // For traces: the plane being issued (-1 when done), its beam j and group g.
+  int plane() const { return done() ? -1 : planes_[size_t(plane_index_)]; }
+  int section() const { return section_; }  // index in processing order; sections when done
+  int beam() const { return j_; }
+  int group() const { return g_; }
   Activity activity;
   std::optional<sim::StallInjector> stalls;
 

@@ -48,6 +48,7 @@ class SliceMemory {
   }
   void write(int l, int j, int slot, uint16_t v) { banks_[bank_of(l)]->write(address(l, j, slot), v); }
   size_t bank_of(int l) const { return size_t(l & (pipelines_ - 1)); }
+  const sim::Sram<uint16_t>& bank(int q) const { return *banks_[size_t(q)]; }  // for traces
   static constexpr unsigned kWritePorts = 4;  // per bank and cycle: half a 2x2x2 block
   void register_stats(sim::Registry& registry);
 
@@ -82,6 +83,12 @@ class SliceLoader {
   uint64_t reread_bursts() const { return reread_; }
   uint64_t section_edge_bursts() const { return section_edge_; }
   uint64_t voxel_writes() const { return writes_; }
+  // For traces: slices given a slot so far (by sequence index), slices released,
+  // voxel writes waiting in the de-skew buffer, bursts queued but not requested.
+  int entries_allocated() const { return allocated_; }  // for traces
+  int entries_released() const { return released_; }
+  size_t write_buffer() const { return pending_.size() - pending_head_; }
+  size_t queued_bursts() const { return queue_.size() - next_request_; }
   void register_stats(sim::Registry& registry);
 
  private:
