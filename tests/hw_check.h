@@ -49,6 +49,23 @@ inline hw::ChipResult check(const Case& c) {
   return r;
 }
 
+// Scene options that change the hardware's dataflow: every compositing mode,
+// classification order, supersampling, nearest, shading off, modulation.
+inline const std::vector<std::vector<std::string>> kModeOptions = {
+    {"sampling.supersampling=2"},
+    {"sampling.supersampling=4", "classification.order=\"pre\""},
+    {"compositing.mode=\"back-to-front\""},
+    {"compositing.mode=\"mip\""},
+    {"compositing.mode=\"minip\""},
+    {"compositing.mode=\"lmip\"", "compositing.lmip_threshold=0.4"},
+    {"classification.order=\"preintegrated\""},
+    {"classification.order=\"pre\"", "sampling.supersampling=2"},
+    {"sampling.interpolation=\"nearest\""},
+    {"shading.enabled=false"},
+    {"classification.gradient_modulation.mode=\"step\"", "classification.gradient_modulation.threshold=0.3",
+     "classification.gradient_modulation.diffuse=true"},
+};
+
 inline hw::HwConfig ideal(int pipelines = 4) {
   hw::HwConfig h;
   h.pipelines = pipelines;

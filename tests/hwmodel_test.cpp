@@ -80,21 +80,7 @@ TEST(HwModel, ThirtyRandomViewsOddVolumes) {
 
 TEST(HwModel, SupersamplingModesAndClassification) {
   std::mt19937 rng(9);
-  const std::vector<std::vector<std::string>> options = {
-      {"sampling.supersampling=2"},
-      {"sampling.supersampling=4", "classification.order=\"pre\""},
-      {"compositing.mode=\"back-to-front\""},
-      {"compositing.mode=\"mip\""},
-      {"compositing.mode=\"minip\""},
-      {"compositing.mode=\"lmip\"", "compositing.lmip_threshold=0.4"},
-      {"classification.order=\"preintegrated\""},
-      {"classification.order=\"pre\"", "sampling.supersampling=2"},
-      {"sampling.interpolation=\"nearest\""},
-      {"shading.enabled=false"},
-      {"classification.gradient_modulation.mode=\"step\"", "classification.gradient_modulation.threshold=0.3",
-       "classification.gradient_modulation.diffuse=true"},
-  };
-  for (const auto& o : options) {
+  for (const auto& o : kModeOptions) {
     std::vector<std::string> scene = o;
     scene.push_back(random_direction(rng));
     scene.push_back("view.width=48");

@@ -200,15 +200,7 @@ Rendered render(const Scene& scene, const Volume& volume, int threads = 1) {
 }
 
 // The command's path from a scene to an image (tools/vpsim.cpp run_golden).
-Rendered render_like_the_command(const Scene& scene) {
-  VolumeLoadOptions options;
-  options.bits = scene.volume.bits;
-  options.window = scene.volume.window;
-  options.spacing = scene.volume.spacing;
-  const double max_bytes = scene.volume.max_mib * double(1 << 20);
-  options.max_bytes = max_bytes < 0x1p64 ? uint64_t(max_bytes) : UINT64_MAX;
-  return render(scene, load_volume(scene.volume.source, options));
-}
+Rendered render_like_the_command(const Scene& scene) { return render(scene, load_scene_volume(scene)); }
 
 Volume volume_of(std::array<int, 3> dims, int bits, const std::function<uint32_t(int, int, int)>& value,
                  std::array<double, 3> spacing = {1, 1, 1}) {

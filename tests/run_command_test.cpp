@@ -10,28 +10,17 @@
 #include <sstream>
 #include <string>
 
+#include "tests/command_util.h"
+
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code;
-  std::string out, err;
-};
+using Result = vpsim::test::CommandResult;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using vpsim::test::slurp;
 
-Result vpsim(const std::string& args, const fs::path& dir) {
-  const std::string cmd = std::string(VPSIM_BINARY) + " " + args + " > " + (dir / "out.txt").string() + " 2> " +
-                          (dir / "err.txt").string();
-  const int status = std::system(cmd.c_str());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(dir / "out.txt"), slurp(dir / "err.txt")};
-}
+Result vpsim(const std::string& args, const fs::path& dir) { return vpsim::test::vpsim_command(args, dir); }
 
 class RunCommand : public ::testing::Test {
  protected:

@@ -60,18 +60,9 @@ TEST(Sectioning, SixPrincipalDirectionsAndRandomViews) {
 }
 
 TEST(Sectioning, EveryModeAndOption) {
-  const std::vector<std::vector<std::string>> options = {
-      {"sampling.supersampling=2"},
-      {"sampling.supersampling=4", "classification.order=\"pre\""},
-      {"compositing.mode=\"back-to-front\""},
-      {"compositing.mode=\"mip\""},
-      {"compositing.mode=\"minip\""},
-      {"compositing.mode=\"lmip\"", "compositing.lmip_threshold=0.4"},
-      {"classification.order=\"preintegrated\""},
-      {"sampling.interpolation=\"nearest\""},
-      {"crop.enabled=true", "crop.preset=\"cross\"", "crop.x=[6,14]", "crop.y=[5,12]", "crop.z=[4,11]"},
-      {"clip=[{normal=[1.0,0.3,0.0],distance=1.5,thickness=4.0,falloff=2.0}]"},
-  };
+  std::vector<std::vector<std::string>> options = kModeOptions;
+  options.push_back({"crop.enabled=true", "crop.preset=\"cross\"", "crop.x=[6,14]", "crop.y=[5,12]", "crop.z=[4,11]"});
+  options.push_back({"clip=[{normal=[1.0,0.3,0.0],distance=1.5,thickness=4.0,falloff=2.0}]"});
   for (const auto& o : options)
     for (const char* view : {kViews[0], kViews[1]}) {
       std::vector<std::string> scene = o;
@@ -151,11 +142,6 @@ TEST(Sectioning, BadWidthIsAConfigError) {
   EXPECT_THROW(h.validate(), InputError);
 }
 
-}  // namespace
-}  // namespace vpsim
-
-namespace vpsim {
-namespace {
 
 // The compositing buffer holds one section's rays: (W+1) x (Nj+1) states of
 // 160 bits; the rays crossing a section edge go through the section memory
@@ -179,11 +165,6 @@ TEST(Sectioning, RaysCrossSectionEdgesThroughTheSectionMemory) {
   EXPECT_GT(stat(slow, "compositing.move_waits"), stat(cut, "compositing.move_waits"));
 }
 
-}  // namespace
-}  // namespace vpsim
-
-namespace vpsim {
-namespace {
 
 // Too small is an error naming the buffer and the size the frame needs;
 // exactly that size runs, and the geometry's figure is what the run used.

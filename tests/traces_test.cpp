@@ -28,18 +28,15 @@
 #include "traces/trace_set.h"
 #include "traces/vcd_writer.h"
 
+#include "tests/command_util.h"
+
 namespace vpsim {
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using vpsim::test::slurp;
 
 class Traces : public ::testing::Test {
  protected:
@@ -443,17 +440,9 @@ TEST_F(Traces, IdenticalRunsGiveIdenticalTraces) {
 
 // ------------------------------------------------------------------ the command
 
-struct Result {
-  int code;
-  std::string out, err;
-};
+using Result = vpsim::test::CommandResult;
 
-Result vpsim(const std::string& args, const fs::path& dir) {
-  const std::string cmd = std::string(VPSIM_BINARY) + " " + args + " > " + (dir / "out.txt").string() + " 2> " +
-                          (dir / "err.txt").string();
-  const int status = std::system(cmd.c_str());
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(dir / "out.txt"), slurp(dir / "err.txt")};
-}
+Result vpsim(const std::string& args, const fs::path& dir) { return vpsim::test::vpsim_command(args, dir); }
 
 constexpr const char* kSmall = "run --volume 'builtin:sphere?n=16'";
 
