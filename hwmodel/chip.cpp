@@ -69,6 +69,10 @@ uint64_t HwConfig::min_watchdog_cycles() const {
     // In pipeline cycles (rounded up), and two for the crossing and the delivery.
     wait = (mem * m.pipe_ratio() + m.mem_ratio() - 1) / m.mem_ratio() + 2;
   }
+  // A ray state through the section memory (160 bits at section_memory_bits a
+  // cycle): the compositor's mover makes progress once per state.
+  wait = std::max<uint64_t>(wait, (160 + uint64_t(std::max(section_memory_bits, 1)) - 1) /
+                                      uint64_t(std::max(section_memory_bits, 1)) + 2);
   // No unit moving for n cycles at stall rate r has probability r^n, below
   // e^-50 for n = 50 / (1 - r).
   const double stalls = stall_rate > 0 ? std::ceil(50.0 / (1.0 - stall_rate)) : 0.0;
@@ -207,9 +211,9 @@ ChipResult run(const HwConfig& config, const FrameSetup& frame, const Volume& vo
   }
 
   sim::Watchdog watchdog(clock, config.watchdog_cycles, &registry);
-  auto work = [&] {
+  auto work = [&] {  // the compositor's ray moves are progress too (a slow section memory)
     return sequencer.activity.busy + interp_i.activity.busy + interp_jk.activity.busy + gradient.activity.busy +
-           shader.activity.busy + compositor.activity.busy;
+           shader.activity.busy + compositor.activity.busy + compositor.moves;
   };
   uint64_t last_work = 0;
   while (!compositor.done()) {

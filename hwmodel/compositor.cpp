@@ -26,7 +26,7 @@ Compositor<P>::Compositor(const sim::Clock& clock, const FrameSetup& frame, cons
                 return size_t(cw_) * size_t(ch_);
               }(),
               kStateBits, unsigned(P + 1), unsigned(P + 1)),  // the lanes' ports and the mover's
-      tags_(states_.entries(), 0), pending_(states_.entries(), 0),
+      tags_(states_.entries(), 0), pending_(states_.entries(), 0), written_at_(states_.entries(), ~uint64_t(0)),
       base_(frame.base_width, frame.base_height) {
   VPSIM_CHECK(config.section_memory_bits > 0);
   std::fill(base_.pixels.begin(), base_.pixels.end(), ops::finish_ray(frame, ops::RayState{}));
@@ -109,21 +109,26 @@ void Compositor<P>::move(int budget) {
   port_bits_ = std::min<int64_t>(port_bits_ + config_.section_memory_bits, kStateBits + config_.section_memory_bits);
   for (int n = 0; n < budget && next_op_ < ops_.size(); ++n) {
     const Op& op = ops_[next_op_];
+    const size_t s = slot(op.u, op.v);
+    if (written_at_[s] == clock_.now) break;  // written this cycle: its value lands next cycle
     if (op.move != Move::Finish) {
       if (port_bits_ < kStateBits) break;  // the section memory's port is busy
       port_bits_ -= kStateBits;
     }
-    const size_t s = slot(op.u, op.v);
     const uint64_t t = tag(op.u, op.v);
     VPSIM_CHECK(tags_[s] == 0 || tags_[s] == t);
     if (op.move == Move::Fill) {
       VPSIM_CHECK(tags_[s] == 0 && section_head_ < section_memory_.size());
       states_.write(s, section_memory_[section_head_++]);
+      written_at_[s] = clock_.now;
       tags_[s] = t;
       ++filled;
     } else {
       const ops::RayState r = tags_[s] ? states_.read(s) : ops::RayState{};
-      if (tags_[s]) states_.write(s, ops::RayState{});
+      if (tags_[s]) {
+        states_.write(s, ops::RayState{});
+        written_at_[s] = clock_.now;
+      }
       tags_[s] = 0;
       if (op.move == Move::Spill) {
         section_memory_.push_back(r);
@@ -239,6 +244,7 @@ void Compositor<P>::composite(const ShadedGroup<P>& g) {
     if (r.done) continue;
     update(r, g, q);
     states_.write(s, r);
+    written_at_[s] = clock_.now;
     ++composites;
   }
 }

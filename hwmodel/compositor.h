@@ -96,6 +96,9 @@ class Compositor {
   // check that the addressing never lets two rays share an entry.
   std::vector<uint64_t> tags_;
   std::vector<uint16_t> pending_;  // per entry: queued moves that concern it
+  // Per entry: the last cycle it was written. A write lands the next cycle,
+  // so the mover leaves an entry written this cycle for the next one.
+  std::vector<uint64_t> written_at_;
   std::vector<ops::RayState> section_memory_;  // off chip: a FIFO
   size_t section_head_ = 0;
   Image base_;

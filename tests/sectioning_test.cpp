@@ -190,3 +190,41 @@ TEST(Sectioning, TooSmallSectionMemoryIsAnError) {
 
 }  // namespace
 }  // namespace vpsim
+
+namespace vpsim {
+namespace {
+
+// A section memory of one bit per cycle is slow, not stuck: the watchdog
+// counts the compositor's ray moves as progress, with the shortest watchdog
+// the configuration allows.
+TEST(Sectioning, SlowSectionMemoryIsNotADeadlock) {
+  hw::HwConfig h;
+  h.section_width = 6;
+  h.section_memory_bits = 1;
+  h.watchdog_cycles = h.min_watchdog_cycles();
+  EXPECT_LT(h.watchdog_cycles, 1000u);
+  check({"builtin:noise?dims=20x70x12&bits=12", {kViews[0]}, h});
+}
+
+// Random widths, pipelines, section-memory speeds, stalls and views: the
+// mover and the lanes never write one entry twice in a cycle (a SimError),
+// and the image stays the golden's.
+TEST(Sectioning, RandomSectionMemorySpeedsAndStalls) {
+  std::mt19937 rng(23);
+  std::uniform_real_distribution<double> uni(-1, 1);
+  for (int n = 0; n < 16; ++n) {
+    hw::HwConfig h;
+    h.pipelines = 1 << (n % 4);
+    h.section_width = 3 + int(rng() % 12);
+    h.section_memory_bits = std::array{1, 7, 64, 512}[size_t(rng() % 4)];
+    h.stall_rate = n % 3 == 0 ? 0.0 : 0.1;
+    h.seed = uint64_t(n) + 1;
+    h.watchdog_cycles = h.min_watchdog_cycles();
+    SCOPED_TRACE("P=" + std::to_string(h.pipelines) + " W=" + std::to_string(h.section_width) +
+                 " bits=" + std::to_string(h.section_memory_bits));
+    check({"builtin:marschner-lobb?dims=23x17x13&bits=12", {direction(uni(rng), uni(rng), uni(rng))}, h});
+  }
+}
+
+}  // namespace
+}  // namespace vpsim
