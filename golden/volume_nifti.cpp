@@ -47,21 +47,37 @@ std::optional<Header> host_order(const void* raw, int expected_size, void (*swap
 }
 
 // The dim[] array exactly as stored. nifti_image_read would turn zero or
-// negative dims into 1 (and print to stderr), hiding the real problem.
-std::array<int64_t, 8> stored_dims(const std::string& spec, const std::string& path) {
+// negative dims into 1 (and print to stderr), hiding the real problem. Also
+// checks vox_offset: niftilib allocates an extension as large as the file
+// claims, up to vox_offset (fuzz_nifti found a 1.19 GB malloc), so the room
+// for extensions is held to the memory budget before niftilib reads them.
+std::array<int64_t, 8> stored_dims(const std::string& spec, const std::string& path, uint64_t max_bytes) {
   int version = 0;
   void* raw = nifti_read_header(path.c_str(), &version, 0);
   std::array<int64_t, 8> dim{};
   bool ok = false;
+  double vox_offset = 0, header_bytes = 0;
   if (raw && version == 2) {
     auto h = host_order<nifti_2_header>(raw, 540, nifti_swap_as_nifti2);
-    if ((ok = h.has_value())) std::copy(h->dim, h->dim + 8, dim.begin());
+    if ((ok = h.has_value())) {
+      std::copy(h->dim, h->dim + 8, dim.begin());
+      vox_offset = double(h->vox_offset);
+      header_bytes = 540;
+    }
   } else if (raw) {
     auto h = host_order<nifti_1_header>(raw, 348, nifti_swap_as_nifti1);
-    if ((ok = h.has_value())) std::copy(h->dim, h->dim + 8, dim.begin());
+    if ((ok = h.has_value())) {
+      std::copy(h->dim, h->dim + 8, dim.begin());
+      vox_offset = double(h->vox_offset);
+      header_bytes = 348;
+    }
   }
   std::free(raw);
   if (!ok) fail_volume(spec, "not a readable NIfTI-1/NIfTI-2 file (bad or missing header)");
+  if (!std::isfinite(vox_offset) || vox_offset < 0 || vox_offset - header_bytes > double(max_bytes))
+    fail_volume(spec, "bad NIfTI header: vox_offset = " + std::to_string(vox_offset) +
+                          " (the extensions before the data would exceed the memory budget of " +
+                          std::to_string(max_bytes) + " bytes)");
   return dim;
 }
 
@@ -103,7 +119,7 @@ std::vector<unsigned char> read_data(const std::string& spec, const nifti_image&
 Volume read_nifti(const std::string& spec, const std::string& path, const VolumeLoadOptions& options) {
   nifti_set_debug_level(0);  // errors are reported by us, in one line
   nifti_set_allow_upper_fext(1);
-  std::array<int, 3> dims = check_stored_dims(spec, stored_dims(spec, path), options.max_bytes);
+  std::array<int, 3> dims = check_stored_dims(spec, stored_dims(spec, path, options.max_bytes), options.max_bytes);
   NiftiPtr nim(nifti_image_read(path.c_str(), 0));
   if (!nim) fail_volume(spec, "not a readable NIfTI-1/NIfTI-2 file (bad header)");
   if (!sample_type(nim->datatype))
