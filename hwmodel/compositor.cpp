@@ -152,13 +152,23 @@ void Compositor<P>::move(int budget) {
   }
 }
 
+// The entries of the group's lanes: one row, consecutive columns (mod Cw).
 template <int P>
-bool Compositor<P>::ready(const ShadedGroup<P>& g) {
+void Compositor<P>::lane_slots(const ShadedGroup<P>& g, std::array<size_t, P>& s) {
   const PlaneGeometry& pg = registers_.of(frame_, g.pos.plane);
-  const int v = g.pos.j - pg.shift_j;
-  const int col0 = sections_[size_t(g.pos.section)].col0 + g.pos.g * P;
+  const size_t first = slot(sections_[size_t(g.pos.section)].col0 + g.pos.g * P - pg.shift_i, g.pos.j - pg.shift_j);
+  const size_t row = first - first % size_t(cw_);
+  size_t a = first - row;
+  for (int q = 0; q < P; ++q) {
+    s[size_t(q)] = row + a;
+    if (++a == size_t(cw_)) a = 0;
+  }
+}
+
+template <int P>
+bool Compositor<P>::ready(const ShadedGroup<P>& g, const std::array<size_t, P>& s) const {
   for (int q = 0; q < P; ++q)
-    if (((g.valid >> q) & 1u) && pending_[slot(col0 + q - pg.shift_i, v)]) return false;
+    if (((g.valid >> q) & 1u) && pending_[s[size_t(q)]]) return false;
   return true;
 }
 
@@ -202,11 +212,13 @@ void Compositor<P>::tick(sim::Fifo<ShadedGroup<P>>& in) {
       plane_ = g.pos.plane;
       window_ = to;
     }
-    if (!ready(g)) {
+    std::array<size_t, P> slots;
+    lane_slots(g, slots);
+    if (!ready(g, slots)) {
       ++move_waits;
       ++activity.blocked;
     } else {
-      composite(g);
+      composite(g, slots);
       composited = true;
       ++activity.busy;
       if (g.pos.plane_last && g.pos.plane == last_plane_) {  // the section's last plane: finish its rays
@@ -225,7 +237,7 @@ void Compositor<P>::tick(sim::Fifo<ShadedGroup<P>>& in) {
 }
 
 template <int P>
-void Compositor<P>::composite(const ShadedGroup<P>& g) {
+void Compositor<P>::composite(const ShadedGroup<P>& g, const std::array<size_t, P>& slots) {
   if (!g.valid) return;
   const PlaneGeometry& pg = registers_.of(frame_, g.pos.plane);
   const int v = g.pos.j - pg.shift_j;
@@ -233,10 +245,10 @@ void Compositor<P>::composite(const ShadedGroup<P>& g) {
   for (int q = 0; q < P; ++q) {
     if (!((g.valid >> q) & 1u)) continue;
     const int u = col0 + q - pg.shift_i;
-    const size_t s = slot(u, v);
+    const size_t s = slots[size_t(q)];
     const uint64_t t = tag(u, v);
     if (tags_[s] != t) {  // the ray's first sample in this section: its entry is free
-      VPSIM_CHECK(tags_[s] == 0 && window_.has(u, v));
+      VPSIM_CHECK(tags_[s] == 0 && window_.has(u, v) && s == slot(u, v));
       tags_[s] = t;
     }
     ops::RayState r = states_.read(s);

@@ -21,6 +21,7 @@
 // frame buffer), so rays that never meet the volume need no write.
 #pragma once
 
+#include <array>
 #include <optional>
 #include <vector>
 
@@ -73,8 +74,10 @@ class Compositor {
   Window window_of(int section, int plane) const;
   void plan_transition(const Window& from, const Window* to, bool last_section);
   void move(int budget);  // one cycle of the mover: up to `budget` moves, in order
-  bool ready(const ShadedGroup<P>& g);  // no lane's entry waits for a move
-  void composite(const ShadedGroup<P>& g);
+  void lane_slots(const ShadedGroup<P>& g, std::array<size_t, P>& slots);
+  bool ready(const ShadedGroup<P>& g, const std::array<size_t, P>& slots) const;  // no lane's entry waits for a move
+  // Flattened: the golden's per-sample steps inline into the lane loop.
+  [[gnu::flatten]] void composite(const ShadedGroup<P>& g, const std::array<size_t, P>& slots);
   size_t slot(int u, int v) const {
     const int a = u % cw_, b = v % ch_;
     return size_t(b < 0 ? b + ch_ : b) * size_t(cw_) + size_t(a < 0 ? a + cw_ : a);

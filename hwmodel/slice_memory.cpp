@@ -138,16 +138,15 @@ void SliceLoader::issue() {
   progress_ = true;
 }
 
-void SliceLoader::store(int i, int j, int n, uint16_t v) {
+void SliceLoader::store(int i, int j, int n, int slot, int col0, uint16_t v) {
   const int ni = frame_.pdims[0], nj = frame_.pdims[1];
-  const Section& sec = section_of(n);
   // The voxel and its edge copies within the window: columns -1 and Ni ..
   // (padding), beams -1 and Nj.
-  const int win_hi = sec.col0 + window_ - 1;
-  const int i_lo = std::max(sec.col0, i == 0 ? -1 : i), i_hi = std::min(win_hi, i == ni - 1 ? win_hi : i);
+  const int win_hi = col0 + window_ - 1;
+  const int i_lo = std::max(col0, i == 0 ? -1 : i), i_hi = std::min(win_hi, i == ni - 1 ? win_hi : i);
   const int j_lo = j == 0 ? -1 : j, j_hi = j == nj - 1 ? nj : j;
   for (int jj = j_lo; jj <= j_hi; ++jj)
-    for (int ii = i_lo; ii <= i_hi; ++ii) pending_.push_back({ii - sec.col0, jj, n, v});
+    for (int ii = i_lo; ii <= i_hi; ++ii) pending_.push_back({ii - col0, jj, n, slot, v});
   peak_pending_ = std::max<uint64_t>(peak_pending_, pending_.size() - pending_head_);
 }
 
@@ -159,7 +158,7 @@ void SliceLoader::write_back() {
     unsigned& n = used[slices_.bank_of(w.l)];
     if (n == SliceMemory::kWritePorts) break;
     ++n;
-    slices_.write(w.l, w.j, slot_of(w.n), w.v);
+    slices_.write(w.l, w.j, w.slot, w.v);
     ++writes_;
     if (--remaining_[size_t(w.n)] == 0) completed_at_[size_t(w.n)] = clock_.now;
     ++pending_head_;
@@ -174,23 +173,34 @@ void SliceLoader::write_back() {
 void SliceLoader::accept(const BurstResponse& r) {
   const BurstVoxels bv = memory_.mapper().voxels_of(r.burst);
   const int lo = allocated_ - slices_.slots();  // entries [lo, allocated_) hold slots
+  int last_t = -1, n = 0, col0 = 0, slot = 0;  // a burst spans at most a few slices: look each up once
+  size_t slot_base = 0;
   for (unsigned w = 0; w < kBurstWords; ++w) {
     if (!((bv.valid >> w) & 1u)) continue;
     const std::array<int, 3> obj{bv.at[w].x, bv.at[w].y, bv.at[w].z};
     const int i = obj[size_t(frame_.perm[0])], j = obj[size_t(frame_.perm[1])], k = obj[size_t(frame_.perm[2])];
     const int t = frame_.flip_k ? nk_ - 1 - k : k;
-    // The one entry of slice t holding a slot, if any (slots <= Nk).
-    int n = seq_of_[size_t(t)];
-    if (n < lo) n += (lo - n + nk_ - 1) / nk_ * nk_;
+    if (t != last_t) {
+      // The one entry of slice t holding a slot, if any (slots <= Nk).
+      last_t = t;
+      n = seq_of_[size_t(t)];
+      if (n < lo) n += (lo - n + nk_ - 1) / nk_ * nk_;
+      if (n < allocated_) {
+        col0 = section_of(n).col0;
+        slot = slot_of(n);
+        slot_base = size_t(slot) * slot_voxels_;
+      }
+    }
     if (n >= allocated_) continue;  // no slot: read again later
-    const int l = i - section_of(n).col0;
+    const int l = i - col0;
     if (l < 0 || l >= window_) continue;  // another section's column
-    uint8_t& seen = written_[size_t(slot_of(n)) * slot_voxels_ + size_t(j) * size_t(window_) + size_t(l)];
+    uint8_t& seen = written_[slot_base + size_t(j) * size_t(window_) + size_t(l)];
     if (seen) continue;
     seen = 1;
-    store(i, j, n, r.words[w]);
+    store(i, j, n, slot, col0, r.words[w]);
   }
 }
+
 void SliceLoader::tick() {
   write_back();
   // A response is taken only while the write buffer has room for its voxels.

@@ -95,7 +95,7 @@ class SliceLoader {
   void allocate_next();
   void issue();
   void accept(const BurstResponse& r);
-  void store(int i, int j, int n, uint16_t v);
+  void store(int i, int j, int n, int slot, int col0, uint16_t v);  // entry n: its slot and section's col0
   void write_back();
   int entries() const { return int(sections_.size()) * nk_; }
   const Section& section_of(int n) const { return sections_[size_t(n / nk_)]; }
@@ -117,7 +117,7 @@ class SliceLoader {
   std::vector<int> remaining_;         // per entry: voxel writes (edge copies included) still missing
   std::vector<uint64_t> completed_at_; // per entry: cycle of its last write
   struct PendingWrite {
-    int l, j, n;
+    int l, j, n, slot;  // local column, beam, entry and its slot
     uint16_t v;
   };
   std::vector<PendingWrite> pending_;  // the de-skew write buffer, in arrival order
