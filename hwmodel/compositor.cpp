@@ -156,9 +156,12 @@ void Compositor<P>::move(int budget) {
 template <int P>
 void Compositor<P>::lane_slots(const ShadedGroup<P>& g, std::array<size_t, P>& s) {
   const PlaneGeometry& pg = registers_.of(frame_, g.pos.plane);
-  const size_t first = slot(sections_[size_t(g.pos.section)].col0 + g.pos.g * P - pg.shift_i, g.pos.j - pg.shift_j);
-  const size_t row = first - first % size_t(cw_);
-  size_t a = first - row;
+  const int u = sections_[size_t(g.pos.section)].col0 + g.pos.g * P - pg.shift_i, v = g.pos.j - pg.shift_j;
+  int a0 = u % cw_, b = v % ch_;
+  if (a0 < 0) a0 += cw_;
+  if (b < 0) b += ch_;
+  const size_t row = size_t(b) * size_t(cw_);
+  size_t a = size_t(a0);
   for (int q = 0; q < P; ++q) {
     s[size_t(q)] = row + a;
     if (++a == size_t(cw_)) a = 0;
