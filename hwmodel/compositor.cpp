@@ -15,7 +15,7 @@ Compositor<P>::Compositor(const sim::Clock& clock, const FrameSetup& frame, cons
                           const std::vector<int>& planes, const CompositorConfig& config)
     : clock_(clock), frame_(frame), sections_(sections), last_plane_(planes.back()), config_(config),
       states_(clock, "compositor.ray_states",
-              [&] {  // Cw x Ch entries
+              [&] {  // Cw x Ch entries; sets cw_ and ch_, declared (and initialised) before states_
                 int widest = 1;
                 for (const Section& s : sections) {
                   const int lo = std::max(s.out_lo, 0), hi = std::min(s.out_hi, frame.pdims[0]);
