@@ -1,14 +1,20 @@
-// Helpers of the tests that run the vpsim binary (VPSIM_BINARY) through a
-// shell: its exit code and what it printed, and whole files as text.
+// Helpers of the tests that run the vpsim binary (VPSIM_BINARY): through a
+// shell (its exit code and what it printed) or by fork and exec (no shell,
+// a timeout, the child's peak memory); and whole files as text.
 #pragma once
 
+#include <fcntl.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace vpsim::test {
 
@@ -31,6 +37,45 @@ inline CommandResult vpsim_command(const std::string& args, const std::filesyste
                           (dir / "err.txt").string();
   const int status = std::system(cmd.c_str());
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, slurp(dir / "out.txt"), slurp(dir / "err.txt")};
+}
+
+struct ExecResult {
+  int code = -1;  // exit status; -1 when killed by a signal
+  std::string err;
+  double seconds = 0;
+  long max_rss_kb = 0;  // the child's peak resident set
+};
+
+// Runs `vpsim ARGS` in `cwd` without a shell; stdout is dropped, stderr kept
+// in cwd/stderr.txt. With `timeout_s`, the child is killed by SIGALRM after
+// that many seconds (code -1), so a run that blocks cannot hang the test.
+inline ExecResult vpsim_exec(const std::filesystem::path& cwd, std::vector<std::string> args, unsigned timeout_s = 0) {
+  args.insert(args.begin(), VPSIM_BINARY);
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const std::string dir = cwd.string(), err = (cwd / "stderr.txt").string();
+  const auto start = std::chrono::steady_clock::now();
+  const pid_t pid = fork();
+  if (pid == 0) {  // async-signal-safe calls only until exec
+    const int devnull = open("/dev/null", O_WRONLY);
+    const int e = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (devnull < 0 || e < 0 || chdir(dir.c_str()) != 0) _exit(127);
+    dup2(devnull, 1);
+    dup2(e, 2);
+    if (timeout_s) alarm(timeout_s);  // survives exec; SIGALRM's default action ends the process
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  int status = 0;
+  rusage usage{};
+  wait4(pid, &status, 0, &usage);
+  ExecResult r;
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.err = slurp(cwd / "stderr.txt");
+  r.max_rss_kb = usage.ru_maxrss;
+  return r;
 }
 
 }  // namespace vpsim::test

@@ -14,39 +14,18 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include "tests/command_util.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using vpsim::test::slurp;
 
-// Runs vpsim with `args` in directory `cwd`; returns the exit code (-1 if
-// killed by a signal); stderr goes to cwd/stderr.txt.
+// Runs vpsim in `cwd` and returns its exit status (-1 when killed by a
+// signal); stderr goes to cwd/stderr.txt.
 int run_vpsim(const fs::path& cwd, std::vector<std::string> args) {
-  args.insert(args.begin(), VPSIM_BINARY);
-  std::vector<char*> argv;
-  for (std::string& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  const std::string dir = cwd.string(), err = (cwd / "stderr.txt").string();
-  const pid_t pid = fork();
-  if (pid == 0) {  // async-signal-safe calls only until exec
-    const int devnull = open("/dev/null", O_WRONLY);
-    const int e = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (devnull < 0 || e < 0 || chdir(dir.c_str()) != 0) _exit(127);
-    dup2(devnull, 1);
-    dup2(e, 2);
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return vpsim::test::vpsim_exec(cwd, std::move(args)).code;
 }
 
 // "" when equal, else where the bytes first differ.

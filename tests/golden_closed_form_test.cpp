@@ -19,7 +19,10 @@ namespace {
 
 using arith::kOne;
 
+using test::constant_tf;
+using test::in_volume;
 using test::normalized;
+using test::sample_position;
 
 // Views: exactly along each axis (both signs), then oblique ones.
 std::vector<Vec3d> test_directions(int oblique, unsigned seed) {
@@ -30,28 +33,8 @@ std::vector<Vec3d> test_directions(int oblique, unsigned seed) {
   return d;
 }
 
-Scene scene_for(const Vec3d& direction, int size = 64) {
-  Scene s = default_scene();
-  s.view.direction = direction;
-  s.view.up = std::abs(direction[1]) > 0.9 ? Vec3d{0, 0, 1} : Vec3d{0, 1, 0};
-  s.view.width = s.view.height = size;
-  s.view.background = {0.2, 0.4, 0.6};
-  s.shading.enabled = false;
-  return s;
-}
+Scene scene_for(const Vec3d& direction, int size = 64) { return test::unshaded_view(direction, size, {0.2, 0.4, 0.6}); }
 
-std::vector<TfPoint> constant_tf(double r, double g, double b, double a) { return {{0, r, g, b, a}, {1, r, g, b, a}}; }
-
-// Object voxel coordinates of sample (u, v, p) of the frame.
-std::array<double, 3> sample_position(const FrameSetup& f, int u, int v, int p) {
-  return f.object_position(int64_t(u) * kOne - f.offset(0, p), int64_t(v) * kOne - f.offset(1, p), f.pos_k(p));
-}
-
-bool in_volume(const Volume& vol, const std::array<double, 3>& x) {
-  for (int a = 0; a < 3; ++a)
-    if (x[a] < 0 || x[a] > vol.dims[a] - 1) return false;
-  return true;
-}
 
 std::string dir_text(const Vec3d& d) {
   return "direction (" + std::to_string(d[0]) + ", " + std::to_string(d[1]) + ", " + std::to_string(d[2]) + ")";
@@ -570,15 +553,7 @@ using test::clip_weight;
 
 TEST(GoldenClosedForm, ClipFalloffWeightsOpacity) {
   const Volume vol = load_volume("builtin:constant?dims=14x12x16&bits=8&spacing=1,1.25,0.8");
-  auto plane = [](Vec3d n, double dist, std::optional<double> thick, ClipKeep keep, double falloff) {
-    ClipPlane c;
-    c.normal = normalized(n);
-    c.distance = dist;
-    c.thickness = thick;
-    c.keep = keep;
-    c.falloff = falloff;
-    return c;
-  };
+  const auto plane = test::clip_plane;
   const std::vector<std::vector<ClipPlane>> cases = {
       {plane({0.3, -0.5, 0.8}, -1.7, 4.5, ClipKeep::Inside, 3)},
       {plane({0.3, -0.5, 0.8}, -1.7, 6.5, ClipKeep::Outside, 2)},

@@ -37,6 +37,7 @@
 #include "golden/transfer.h"
 #include "golden/volume.h"
 #include "golden/warp.h"
+#include "tests/command_util.h"
 
 namespace {
 
@@ -76,12 +77,7 @@ void write_bytes(const std::string& path, const void* data, size_t size) {
   ASSERT_TRUE(out.good()) << path;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using vpsim::test::slurp;
 
 // A NIfTI-1 single file (.nii) written field by field: header, empty
 // extension, then `data` (possibly none, for headers whose data would not fit).
@@ -107,43 +103,9 @@ void write_nifti1(const std::string& path, std::array<int, 3> dims, int datatype
 }
 
 // What a run of the vpsim binary did.
-struct RunResult {
-  int code = -1;  // exit status; -1 when killed by a signal
-  std::string err;
-  double seconds = 0;
-  long max_rss_kb = 0;  // the child's peak resident set
-};
-
-// Runs vpsim in `cwd`; stdout is dropped, stderr kept. With `timeout_s`,
-// the child is killed by SIGALRM after that many seconds (code -1), so a
-// run that blocks cannot hang the test.
+using RunResult = vpsim::test::ExecResult;
 RunResult run_vpsim(const fs::path& cwd, std::vector<std::string> args, unsigned timeout_s = 0) {
-  args.insert(args.begin(), VPSIM_BINARY);
-  std::vector<char*> argv;
-  for (std::string& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  const std::string dir = cwd.string(), err = (cwd / "stderr.txt").string();
-  const auto start = std::chrono::steady_clock::now();
-  const pid_t pid = fork();
-  if (pid == 0) {  // async-signal-safe calls only until exec
-    const int devnull = open("/dev/null", O_WRONLY);
-    const int e = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (devnull < 0 || e < 0 || chdir(dir.c_str()) != 0) _exit(127);
-    dup2(devnull, 1);
-    dup2(e, 2);
-    if (timeout_s) alarm(timeout_s);  // survives exec; SIGALRM's default action ends the process
-    execv(argv[0], argv.data());
-    _exit(127);
-  }
-  int status = 0;
-  rusage usage{};
-  wait4(pid, &status, 0, &usage);
-  RunResult r;
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.err = slurp(cwd / "stderr.txt");
-  r.max_rss_kb = usage.ru_maxrss;
-  return r;
+  return vpsim::test::vpsim_exec(cwd, std::move(args), timeout_s);
 }
 
 long own_max_rss_kb() {

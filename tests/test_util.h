@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -63,6 +64,34 @@ struct Rendered {
 };
 
 // make_frame -> render_golden -> warp_to_image.
+// The default scene seen from `direction`, size x size pixels, unshaded:
+// up is +z when the view is nearly along y, else +y.
+inline Scene unshaded_view(const Vec3d& direction, int size, const Vec3d& background) {
+  Scene s = default_scene();
+  s.view.direction = direction;
+  s.view.up = std::abs(direction[1]) > 0.9 ? Vec3d{0, 0, 1} : Vec3d{0, 1, 0};
+  s.view.width = s.view.height = size;
+  s.view.background = background;
+  s.shading.enabled = false;
+  return s;
+}
+
+inline std::vector<TfPoint> constant_tf(double r, double g, double b, double a) {
+  return {{0, r, g, b, a}, {1, r, g, b, a}};
+}
+
+// Object voxel coordinates of sample (u, v, p) of the frame.
+inline std::array<double, 3> sample_position(const FrameSetup& f, int u, int v, int p) {
+  const int64_t one = arith::kOne;
+  return f.object_position(int64_t(u) * one - f.offset(0, p), int64_t(v) * one - f.offset(1, p), f.pos_k(p));
+}
+
+inline bool in_volume(const Volume& vol, const std::array<double, 3>& x) {
+  for (int a = 0; a < 3; ++a)
+    if (x[size_t(a)] < 0 || x[size_t(a)] > vol.dims[size_t(a)] - 1) return false;
+  return true;
+}
+
 inline Rendered render(const Scene& scene, const Volume& volume, int threads = 1) {
   Rendered r;
   r.frame = make_frame(scene, volume);
@@ -82,6 +111,17 @@ inline std::vector<Rgb> rgb_of(const Image& image) {
 inline Vec3d normalized(Vec3d v) {
   const double l = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
   return {v[0] / l, v[1] / l, v[2] / l};
+}
+
+inline ClipPlane clip_plane(Vec3d n, double distance, std::optional<double> thickness, ClipKeep keep,
+                            double falloff) {
+  ClipPlane c;
+  c.normal = normalized(n);
+  c.distance = distance;
+  c.thickness = thickness;
+  c.keep = keep;
+  c.falloff = falloff;
+  return c;
 }
 
 // The clip weight of a sample at voxel coordinates x, computed here

@@ -96,6 +96,15 @@ void VoxelMemory::accept(unsigned m) {
   mod.wake = 0;
 }
 
+// PRECHARGE: the bank closes; it may activate again tRP later. One command
+// this memory cycle, so the module looks again in the next.
+void VoxelMemory::precharge(Module& mod, Bank& b, uint64_t now) {
+  b.open_row = -1;
+  b.act_ok = std::max(b.act_ok, now + config_.t_rp);
+  ++mod.n.precharges;
+  mod.wake = now + 1;
+}
+
 // One memory cycle of one module: at most one command. Priority: refresh when due;
 // else the oldest request's READ; else a PRECHARGE or ACTIVATE for the oldest request
 // of each bank, oldest first. Whatever cannot issue yet tells when it could, so the
@@ -144,13 +153,7 @@ void VoxelMemory::module_cycle(Module& mod, uint64_t now) {
     Bank& b = mod.banks[p.bank];
     if (b.open_row == p.row) continue;  // ready; waits for its turn to READ
     if (b.open_row >= 0) {
-      if (now >= b.pre_ok) {  // PRECHARGE
-        b.open_row = -1;
-        b.act_ok = std::max(b.act_ok, now + config_.t_rp);
-        ++mod.n.precharges;
-        mod.wake = now + 1;
-        return;
-      }
+      if (now >= b.pre_ok) return precharge(mod, b, now);
       wake = std::min(wake, b.pre_ok);
     } else {
       const uint64_t t = std::max(b.act_ok, mod.act_any_ok);
@@ -180,13 +183,7 @@ void VoxelMemory::refresh_step(Module& mod, uint64_t now) {
   for (Bank& b : mod.banks) {
     if (b.open_row >= 0) {
       open = true;
-      if (now >= b.pre_ok) {
-        b.open_row = -1;
-        b.act_ok = std::max(b.act_ok, now + config_.t_rp);
-        ++mod.n.precharges;
-        mod.wake = now + 1;
-        return;
-      }
+      if (now >= b.pre_ok) return precharge(mod, b, now);
       wake = std::min(wake, b.pre_ok);
     }
     ready = std::max(ready, b.act_ok);

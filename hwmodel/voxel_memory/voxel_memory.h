@@ -136,6 +136,7 @@ class VoxelMemory {
   void accept(unsigned m);
   void module_cycle(Module& mod, uint64_t now);
   void refresh_step(Module& mod, uint64_t now);
+  void precharge(Module& mod, Bank& b, uint64_t now);
   void deliver();
   void tick_ideal(bool stalled);
   void respond(Module& mod, uint64_t tag, uint32_t burst, uint64_t accepted);

@@ -5,26 +5,19 @@
 // Run: build/tools/chip_bench --benchmark_counters_tabular=true
 #include <benchmark/benchmark.h>
 
-#include <map>
 #include <string>
 
 #include "golden/frame.h"
 #include "golden/scene.h"
 #include "golden/volume.h"
+#include "tools/bench/phantom.h"
 #include "hwmodel/chip.h"
 
 namespace {
 
 using namespace vpsim;
 
-// Generated once per size and kept for every benchmark of that size.
-const Volume& phantom(int n) {
-  static std::map<int, Volume> cache;
-  auto it = cache.find(n);
-  if (it == cache.end())
-    it = cache.emplace(n, load_volume("builtin:shepp-logan?n=" + std::to_string(n) + "&bits=12")).first;
-  return it->second;
-}
+using bench::phantom;
 
 // range(0): volume size; range(1): pipelines; range(2): 1 = pre-classification; range(3): supersampling.
 void BM_Chip(benchmark::State& state) {

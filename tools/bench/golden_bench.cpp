@@ -3,7 +3,6 @@
 // Run: build/tools/golden_bench --benchmark_counters_tabular=true
 #include <benchmark/benchmark.h>
 
-#include <map>
 #include <string>
 #include <thread>
 
@@ -11,19 +10,13 @@
 #include "golden/raycaster.h"
 #include "golden/scene.h"
 #include "golden/volume.h"
+#include "tools/bench/phantom.h"
 
 namespace {
 
 using namespace vpsim;
 
-// Generated once per size and kept for every benchmark of that size.
-const Volume& phantom(int n) {
-  static std::map<int, Volume> cache;
-  auto it = cache.find(n);
-  if (it == cache.end())
-    it = cache.emplace(n, load_volume("builtin:shepp-logan?n=" + std::to_string(n) + "&bits=12")).first;
-  return it->second;
-}
+using bench::phantom;
 
 void BM_Golden(benchmark::State& state) {
   const int n = int(state.range(0));
