@@ -12,3 +12,6 @@ target_link_libraries(sim_bench PRIVATE vpsim_sim benchmark::benchmark)
 
 add_executable(chip_bench bench/chip_bench.cpp)
 target_link_libraries(chip_bench PRIVATE vpsim_hwmodel benchmark::benchmark)
+
+add_executable(chip_once bench/chip_once.cpp)
+target_link_libraries(chip_once PRIVATE vpsim_hwmodel)

@@ -1,0 +1,43 @@
+// One frame of the hardware model, for profilers and for comparing builds:
+// prints the cycle count, the host time of the simulation and a hash of the
+// base plane's bits. It links no image library, so valgrind's cachegrind and
+// callgrind can run it (vpsim cannot: OpenImageIO loads libhwy, whose start-up
+// uses rdtscp, which valgrind does not decode), and its instruction count is
+// a speed measure that does not depend on what else the host is running.
+// Run: build/tools/chip_once [PRESET [VOLUME [key=value ...]]]
+//   valgrind --tool=cachegrind --cache-sim=no build/tools/chip_once vp500 'builtin:shepp-logan?n=64&bits=12'
+#include <cstdint>
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include "golden/frame.h"
+#include "golden/scene.h"
+#include "golden/volume.h"
+#include "hwmodel/chip.h"
+#include "hwmodel/hw_config.h"
+
+int main(int argc, char** argv) {
+  using namespace vpsim;
+  try {
+    const std::string preset = argc > 1 ? argv[1] : "vp500";
+    const std::string spec = argc > 2 ? argv[2] : "builtin:shepp-logan?n=128&bits=12";
+    std::vector<std::string> overrides(argv + std::min(argc, 3), argv + argc);
+    const Volume volume = load_volume(spec);
+    const FrameSetup frame = make_frame(default_scene(), volume);
+    const hw::HwConfig config = hw::load_hw_config(preset, overrides);
+    const hw::ChipResult r = hw::simulate(config, frame, volume);
+    uint64_t hash = 1469598103934665603ull;  // FNV-1a over the pixels' bytes
+    const auto* bytes = reinterpret_cast<const unsigned char*>(r.base_plane.pixels.data());
+    for (size_t i = 0; i < r.base_plane.pixels.size() * sizeof(r.base_plane.pixels[0]); ++i)
+      hash = (hash ^ bytes[i]) * 1099511628211ull;
+    std::printf("cycles %llu  samples %llu  simulated in %.3f s  base plane %016llx\n",
+                (unsigned long long)r.cycles, (unsigned long long)r.samples, r.wall_s, (unsigned long long)hash);
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "chip_once: %s\n", e.what());
+    return 1;
+  }
+}
