@@ -6,7 +6,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <functional>
+#include <array>
+#include <vector>
 #include <numbers>
 #include <sstream>
 
@@ -49,16 +50,19 @@ class Params {
 // Coordinate of voxel i of n on [-1, 1].
 double coord(int i, int n) { return -1.0 + 2.0 * double(i) / double(n - 1); }
 
-using Density = std::function<double(double x, double y, double z)>;
-
-// v = round(clamp(rho, 0, 1) * max_value): the conversion rule with window [0, 1].
+// v = round(clamp(rho(x, y, z), 0, 1) * max_value): the conversion rule with
+// window [0, 1]. A template, not a std::function: rho runs once per voxel.
+template <class Density>
 void fill_density(Volume& vol, const Density& rho) {
   const uint32_t max = vol.max_value();
+  std::array<std::vector<double>, 3> at;  // the coordinates along each axis
+  for (int a = 0; a < 3; ++a)
+    for (int i = 0; i < vol.dims[size_t(a)]; ++i) at[size_t(a)].push_back(coord(i, vol.dims[size_t(a)]));
   for (int k = 0; k < vol.dims[2]; ++k)
     for (int j = 0; j < vol.dims[1]; ++j)
       for (int i = 0; i < vol.dims[0]; ++i)
-        vol.voxels[vol.index(i, j, k)] = convert_to_voxel(
-            rho(coord(i, vol.dims[0]), coord(j, vol.dims[1]), coord(k, vol.dims[2])), 0.0, 1.0, max);
+        vol.voxels[vol.index(i, j, k)] =
+            convert_to_voxel(rho(at[0][size_t(i)], at[1][size_t(j)], at[2][size_t(k)]), 0.0, 1.0, max);
 }
 
 // ---- Marschner-Lobb ----------------------------------------------------
@@ -132,6 +136,11 @@ PlacedEllipsoid place(const Ellipsoid& e) {
 
 bool inside(const PlacedEllipsoid& p, double x, double y, double z) {
   const double d[3] = {x - p.e.x0, y - p.e.y0, z - p.e.z0};
+  // A point farther than the longest semi-axis along any axis is outside (the
+  // sum below is >= |d|^2 / reach^2); the margin keeps this exact under the
+  // sum's rounding, so it only saves time.
+  const double reach = std::max({p.e.a, p.e.b, p.e.c}) * 1.001;
+  if (std::abs(d[0]) > reach || std::abs(d[1]) > reach || std::abs(d[2]) > reach) return false;
   const double axes[3] = {p.e.a, p.e.b, p.e.c};
   double sum = 0.0;
   for (int r = 0; r < 3; ++r) {
