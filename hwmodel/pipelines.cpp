@@ -344,7 +344,10 @@ void Shader<P>::tick(sim::Fifo<GradientGroup<P>>& in, sim::Fifo<ShadedGroup<P>>&
       w = ops::visibility(frame_, pg.pos_i(u), pg.pos_j(v), pg.pos_k);
       if (alpha_ && w != 0.0f) {
         c = frame_.order == ClassifyOrder::Post ? ops::classify_post(frame_, g.value[size_t(q)]) : g.colour[size_t(q)];
-        c = ops::modulate_and_shade(frame_, c, g.gradient[size_t(q)]);
+        // The hardware shades every such sample; the host skips the arithmetic
+        // for the golden's transparent black ones, which stay 0 through shading
+        // and change nothing in the compositor (golden/sample_ops.h).
+        if (!ops::transparent_black(c)) c = ops::modulate_and_shade(frame_, c, g.gradient[size_t(q)]);
         ++classified;
       }
     }
