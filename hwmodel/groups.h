@@ -4,10 +4,11 @@
 // P is a template parameter of every group and stage (the chip is built for
 // one of kLaneCounts), so a group holds exactly the chip's P lanes: the lane
 // loops have a fixed trip count and a group costs one short copy into and out
-// of each FIFO, whatever the largest supported P. The unit that makes a group
-// writes every field (no zero-fill first): quantities it does not use, such as
-// the colours without pre-classification, are 0. Lane arrays start on 16-byte
-// boundaries, where the host's FIFO copy reads them in whole vector stores.
+// of each FIFO, whatever the largest supported P. Quantities a frame does not
+// use, such as the colours without pre-classification, are 0: each unit builds
+// its groups in a buffer of its own, zeroed once, and writes only the
+// quantities in use. Lane arrays start on 16-byte boundaries, where the host's
+// FIFO copy reads them in whole vector stores.
 #pragma once
 
 #include <array>
@@ -23,6 +24,7 @@ inline constexpr int kLaneCounts[] = {1, 2, 4, 8, 16};  // the values of P the c
 // Per-voxel-column quantities carried through interpolation, in this order:
 // V(t), V(t+1), Dk(t), Dk(t+1) [, RGBA(t), RGBA(t+1) for pre-classification].
 inline constexpr int kQuantities = 12;
+inline constexpr int kValueQuantities = 4;  // without pre-classification
 enum Quantity { kValue0 = 0, kValue1 = 1, kDiffK0 = 2, kDiffK1 = 3, kColour0 = 4, kColour1 = 8 };
 
 // Where a group is: section (index in processing order, hwmodel/sections.h),
@@ -38,7 +40,8 @@ struct GroupPos {
 template <int P>
 struct ColumnGroup {  // read from the slice memories, then lerped in i
   GroupPos pos;
-  alignas(16) std::array<std::array<float, kQuantities>, P> q;  // [lane][quantity]
+  // [quantity][lane], so that the lerps run over whole lane vectors.
+  alignas(16) std::array<std::array<float, P>, kQuantities> q;
 };
 
 template <int P>

@@ -17,6 +17,25 @@ bool take_stall(std::optional<sim::StallInjector>& s, Activity& a) {
   return false;
 }
 
+// The per-lane arith::lerp over a whole lane vector, into a new vector (so
+// that the compiler sees no aliasing and vectorises it).
+template <size_t P>
+std::array<float, P> lerp_lanes(const std::array<float, P>& a, const std::array<float, P>& b, float w) {
+  std::array<float, P> o;
+  for (size_t q = 0; q < P; ++q) o[q] = arith::lerp(a[q], b[q], w);
+  return o;
+}
+
+// Calls f.template operator()<N>() with N the quantities in use, so that the
+// loops over quantities have a fixed trip count.
+template <class F>
+void with_quantities(int nq, F&& f) {
+  if (nq == kQuantities)
+    f.template operator()<kQuantities>();
+  else
+    f.template operator()<kValueQuantities>();
+}
+
 }  // namespace
 
 // ---- Sequencer ------------------------------------------------------------
@@ -27,7 +46,7 @@ Sequencer<P>::Sequencer(const sim::Clock& clock, const FrameSetup& frame, SliceM
     : clock_(clock), frame_(frame), groups_(slices.groups_per_beam()), latency_(latency), sections_(sections),
       slices_(slices), loader_(loader), planes_(plane_order) {
   VPSIM_CHECK_EQ(slices.pipelines(), P);
-  nq_ = frame.order == ClassifyOrder::Pre ? kQuantities : 4;
+  nq_ = quantities_of(frame);
   if (frame.order == ClassifyOrder::Pre) colour_of_voxel_ = ops::voxel_colour_table(frame, voxel_max);
 }
 
@@ -61,24 +80,27 @@ void Sequencer<P>::tick(sim::Fifo<ColumnGroup<P>>& out) {
     on_chip_ = planes_read();
   }
   const int nj = frame_.pdims[1];
-  ColumnGroup<P> c;
+  ColumnGroup<P>& c = column_;
   c.pos = {section_, p, j_, g_, g_ == groups_ - 1, g_ == groups_ - 1 && j_ == nj, clock_.now + uint64_t(latency_)};
   uint16_t v[4][P];  // per slice t-1 .. t+2: lane q's voxel of column col0 + g*P + q
   for (int s = 0; s < 4; ++s) slices_.read_group(g_, j_, slots_of_plane_[s], v[s]);
+  auto& x = c.q;
   for (int q = 0; q < P; ++q) {
-    auto& x = c.q[size_t(q)];
-    x[kValue0] = float(v[1][q]);
-    x[kValue1] = float(v[2][q]);
-    x[kDiffK0] = arith::central_difference(float(v[0][q]), float(v[2][q]));
-    x[kDiffK1] = arith::central_difference(float(v[1][q]), float(v[3][q]));
-    const arith::Rgba a = nq_ == kQuantities ? colour_of_voxel_[v[1][q]] : arith::Rgba{};
-    const arith::Rgba b = nq_ == kQuantities ? colour_of_voxel_[v[2][q]] : arith::Rgba{};
-    const float ca[4] = {a.r, a.g, a.b, a.a}, cb[4] = {b.r, b.g, b.b, b.a};
-    for (int k = 0; k < 4; ++k) {
-      x[size_t(kColour0 + k)] = ca[k];
-      x[size_t(kColour1 + k)] = cb[k];
-    }
+    x[kValue0][size_t(q)] = float(v[1][q]);
+    x[kValue1][size_t(q)] = float(v[2][q]);
+    x[kDiffK0][size_t(q)] = arith::central_difference(float(v[0][q]), float(v[2][q]));
+    x[kDiffK1][size_t(q)] = arith::central_difference(float(v[1][q]), float(v[3][q]));
   }
+  if (nq_ == kQuantities)
+    for (int q = 0; q < P; ++q) {
+      const arith::Rgba& a = colour_of_voxel_[v[1][q]];
+      const arith::Rgba& b = colour_of_voxel_[v[2][q]];
+      const float ca[4] = {a.r, a.g, a.b, a.a}, cb[4] = {b.r, b.g, b.b, b.a};
+      for (int k = 0; k < 4; ++k) {
+        x[size_t(kColour0 + k)][size_t(q)] = ca[k];
+        x[size_t(kColour1 + k)][size_t(q)] = cb[k];
+      }
+    }
   out.push(c);
   ++activity.busy;
   if (++g_ < groups_) return;
@@ -95,19 +117,26 @@ void Sequencer<P>::tick(sim::Fifo<ColumnGroup<P>>& out) {
 // ---- InterpolateI ---------------------------------------------------------
 
 template <int P>
-ColumnGroup<P> InterpolateI<P>::lerp_i(const ColumnGroup<P>& c, const ColumnGroup<P>* next) {
+const ColumnGroup<P>& InterpolateI<P>::lerp_i(const ColumnGroup<P>& c, const ColumnGroup<P>* next) {
   const float wi = plane_.of(frame_, c.pos.plane).wi;
-  ColumnGroup<P> o;
+  ColumnGroup<P>& o = lerped_;
   o.pos = c.pos;
   o.pos.ready = clock_.now + uint64_t(latency_);
-  for (int q = 0; q < P; ++q) {
-    // Column i+1: the next lane; for the last lane the next group's first
-    // (over the ring), or at the end of a beam the column itself (edge copies).
-    // Every quantity goes through the lerp (unused ones are 0 and stay 0).
-    const auto& nb = q + 1 < P ? c.q[size_t(q + 1)] : (next ? next->q[0] : c.q[size_t(q)]);
-    for (int k = 0; k < kQuantities; ++k)
-      o.q[size_t(q)][size_t(k)] = arith::lerp(c.q[size_t(q)][size_t(k)], nb[size_t(k)], wi);
-  }
+  // Column i+1: the next lane; for the last lane the next group's first
+  // (over the ring), or at the end of a beam the column itself (edge copies).
+  const ColumnGroup<P>& edge = next ? *next : c;
+  const size_t edge_lane = next ? 0 : P - 1;
+  with_quantities(nq_, [&]<int N>() {  // the quantities in use; the others stay 0
+    std::array<std::array<float, P>, N> r;  // local, so that no store can alias a load
+    for (size_t k = 0; k < N; ++k) {
+      const auto& a = c.q[k];
+      std::array<float, P> b;
+      for (size_t q = 0; q + 1 < P; ++q) b[q] = a[q + 1];
+      b[P - 1] = edge.q[k][edge_lane];
+      r[k] = lerp_lanes(a, b, wi);
+    }
+    std::copy(r.begin(), r.end(), o.q.begin());
+  });
   return o;
 }
 
@@ -132,8 +161,12 @@ void InterpolateI<P>::tick(sim::Fifo<ColumnGroup<P>>& in, sim::Fifo<ColumnGroup<
     ++activity.starved;
     return;
   }
-  if (have_next) {
-    held_ = in.front();
+  if (have_next) {  // only the quantities in use: lerp_i reads no others
+    const ColumnGroup<P>& c = in.front();
+    held_.pos = c.pos;
+    with_quantities(nq_, [&]<int N>() {
+      for (size_t k = 0; k < N; ++k) held_.q[k] = c.q[k];
+    });
     in.pop();
     holding_ = true;
   }
@@ -144,25 +177,31 @@ void InterpolateI<P>::tick(sim::Fifo<ColumnGroup<P>>& in, sim::Fifo<ColumnGroup<
 template <int P>
 InterpolateJK<P>::InterpolateJK(const sim::Clock& clock, const FrameSetup& frame, int groups, int quantities,
                                 int latency)
-    : clock_(clock), frame_(frame), latency_(latency),
+    : clock_(clock), frame_(frame), latency_(latency), nq_(quantities),
       beam_(clock, "interp.beam_fifo", size_t(groups) + 1, unsigned(32 * quantities * P)) {}
 
 template <int P>
-SampleGroup<P> InterpolateJK<P>::sample(const ColumnGroup<P>& lo, const ColumnGroup<P>& hi) {
+const SampleGroup<P>& InterpolateJK<P>::sample(const ColumnGroup<P>& lo, const ColumnGroup<P>& hi) {
   const PlaneGeometry& g = plane_.of(frame_, lo.pos.plane);
-  SampleGroup<P> s;
+  SampleGroup<P>& s = sample_;
   s.pos = lo.pos;
   s.pos.ready = clock_.now + uint64_t(latency_);
+  std::array<std::array<float, P>, kQuantities> b;  // lerped in j: the first nq_ quantities
+  with_quantities(nq_, [&]<int N>() {
+    for (int k = 0; k < N; ++k) b[size_t(k)] = lerp_lanes(lo.q[size_t(k)], hi.q[size_t(k)], g.wj);
+  });
   for (int q = 0; q < P; ++q) {
-    float b[kQuantities];
-    for (int k = 0; k < kQuantities; ++k)
-      b[k] = arith::lerp(lo.q[size_t(q)][size_t(k)], hi.q[size_t(q)][size_t(k)], g.wj);
-    s.value[size_t(q)] = arith::between_slices(b[kValue0], b[kValue1], g.wk);
-    s.grad_k[size_t(q)] = arith::between_slices(b[kDiffK0], b[kDiffK1], g.wk);
-    s.colour[size_t(q)] =
-        arith::between_slices(arith::Rgba{b[kColour0], b[kColour0 + 1], b[kColour0 + 2], b[kColour0 + 3]},
-                              arith::Rgba{b[kColour1], b[kColour1 + 1], b[kColour1 + 2], b[kColour1 + 3]}, g.wk);
+    s.value[size_t(q)] = arith::between_slices(b[kValue0][size_t(q)], b[kValue1][size_t(q)], g.wk);
+    s.grad_k[size_t(q)] = arith::between_slices(b[kDiffK0][size_t(q)], b[kDiffK1][size_t(q)], g.wk);
   }
+  if (nq_ == kQuantities)  // otherwise the colours stay 0
+    for (int q = 0; q < P; ++q) {
+      const auto colour = [&](int k0) {
+        return arith::Rgba{b[size_t(k0)][size_t(q)], b[size_t(k0 + 1)][size_t(q)], b[size_t(k0 + 2)][size_t(q)],
+                           b[size_t(k0 + 3)][size_t(q)]};
+      };
+      s.colour[size_t(q)] = arith::between_slices(colour(kColour0), colour(kColour1), g.wk);
+    }
   return s;
 }
 
@@ -205,23 +244,21 @@ void InterpolateJK<P>::tick(sim::Fifo<ColumnGroup<P>>& in, sim::Fifo<SampleGroup
 template <int P>
 Gradient<P>::Gradient(const sim::Clock& clock, const FrameSetup& frame, int groups, int latency)
     : clock_(clock), frame_(frame), latency_(latency), gradients_(ops::needs_gradient(frame)),
+      colours_(frame.order == ClassifyOrder::Pre),
       beam1_(clock, "gradient.beam_fifo1", size_t(groups) + 1, unsigned(64 * P)),
       beam2_(clock, "gradient.beam_fifo2", size_t(groups) + 1, unsigned(64 * P)) {}
 
 template <int P>
-GradientGroup<P> Gradient<P>::finish(float left, float right) const {
+const GradientGroup<P>& Gradient<P>::finish(float left, float right) {
   const SampleGroup<P>& c = held_.centre;
-  GradientGroup<P> o;
+  GradientGroup<P>& o = finished_;
   o.pos = c.pos;
   o.pos.ready = clock_.now + uint64_t(latency_);
   // Beams -1 and Nj only served as neighbours: the plane ends with beam Nj-1.
   o.pos.plane_last = o.pos.beam_last && o.pos.j == frame_.pdims[1] - 1;
   o.value = c.value;
-  o.colour = c.colour;
-  if (!gradients_) {
-    o.gradient.fill({});
-    return o;
-  }
+  if (colours_) o.colour = c.colour;  // otherwise 0, as upstream
+  if (!gradients_) return o;         // gradients 0
   for (int q = 0; q < P; ++q) {
     const float l = q > 0 ? c.value[size_t(q - 1)] : left;  // neighbours in i
     const float r = q + 1 < P ? c.value[size_t(q + 1)] : right;
@@ -331,28 +368,33 @@ void Shader<P>::tick(sim::Fifo<GradientGroup<P>>& in, sim::Fifo<ShadedGroup<P>>&
   o.pos.ready = clock_.now + uint64_t(latency_);
   o.value = g.value;
   o.gradient = g.gradient;
+  o.weight.fill(0);  // lanes outside the volume or the section: weight 0, no colour
+  o.colour.fill({});
   const Section& sec = sections_[size_t(g.pos.section)];
   const int v = g.pos.j - pg.shift_j;
-  const bool beam_inside = v >= pg.v_lo && v <= pg.v_hi;
+  // The lanes holding a sample, [q0, q1): u = col - shift_i in [u_lo, u_hi]
+  // and col = col0 + q in [out_lo, out_hi), on a beam inside the volume. In
+  // int64: the outermost sections' output bounds are the ints' limits.
+  const int col0 = sec.col0 + g.pos.g * P;
+  const auto lanes_from = [col0](int64_t col) { return col - col0; };
+  const int q0 = int(std::max({int64_t(0), lanes_from(int64_t(pg.u_lo) + pg.shift_i), lanes_from(sec.out_lo)}));
+  const int q1 = v >= pg.v_lo && v <= pg.v_hi
+                     ? int(std::min({int64_t(P), lanes_from(int64_t(pg.u_hi) + pg.shift_i + 1), lanes_from(sec.out_hi)}))
+                     : 0;
   uint64_t classified = 0;
-  for (int q = 0; q < P; ++q) {
-    const int col = sec.col0 + g.pos.g * P + q, u = col - pg.shift_i;
-    float w = 0;  // lanes outside the volume or the section: weight 0, no colour
-    arith::Rgba c;
-    if (beam_inside && u >= pg.u_lo && u <= pg.u_hi && col >= sec.out_lo && col < sec.out_hi) {
-      o.valid |= 1u << q;
-      w = ops::visibility(frame_, pg.pos_i(u), pg.pos_j(v), pg.pos_k);
-      if (alpha_ && w != 0.0f) {
-        c = frame_.order == ClassifyOrder::Post ? ops::classify_post(frame_, g.value[size_t(q)]) : g.colour[size_t(q)];
-        // The hardware shades every such sample; the host skips the arithmetic
-        // for the golden's transparent black ones, which stay 0 through shading
-        // and change nothing in the compositor (golden/sample_ops.h).
-        if (!ops::transparent_black(c)) c = ops::modulate_and_shade(frame_, c, g.gradient[size_t(q)]);
-        ++classified;
-      }
-    }
+  for (int q = q0; q < q1; ++q) {
+    o.valid |= 1u << q;
+    const float w = ops::visibility(frame_, pg.pos_i(col0 + q - pg.shift_i), pg.pos_j(v), pg.pos_k);
     o.weight[size_t(q)] = w;
+    if (!alpha_ || w == 0.0f) continue;
+    arith::Rgba c =
+        frame_.order == ClassifyOrder::Post ? ops::classify_post(frame_, g.value[size_t(q)]) : g.colour[size_t(q)];
+    // The hardware shades every such sample; the host skips the arithmetic for
+    // the golden's transparent black ones: shading them gives zeros, and a zero
+    // colour composites to no change (as the golden, which skips them).
+    if (!ops::transparent_black(c)) c = ops::modulate_and_shade(frame_, c, g.gradient[size_t(q)]);
     o.colour[size_t(q)] = c;
+    ++classified;
   }
   lut_reads += classified;
   shaded += classified;

@@ -19,6 +19,11 @@
 
 namespace vpsim::hw {
 
+// The quantities of ColumnGroup a frame uses: colours only with pre-classification.
+inline int quantities_of(const FrameSetup& f) {
+  return f.order == ClassifyOrder::Pre ? kQuantities : kValueQuantities;
+}
+
 // Walks sections, then planes (in compositing order), beams -1 .. Nj and the
 // section's groups of the sample grid; when the four slices a plane needs are
 // on chip, reads each lane's column from them: V(t), V(t+1), Dk(t), Dk(t+1)
@@ -49,6 +54,7 @@ class Sequencer {
   SliceLoader& loader_;
   std::vector<int> planes_;
   std::vector<arith::Rgba> colour_of_voxel_;  // pre-classification LUT
+  ColumnGroup<P> column_{};                   // the group being built (unused quantities stay 0)
   int section_ = 0, plane_index_ = 0, j_ = -1, g_ = 0;
   int on_chip_ = -1;             // planes_read() whose four slices were found on chip
   int slots_of_plane_[4] = {};   // the slots of its slices t-1 .. t+2 (clamped)
@@ -60,19 +66,20 @@ template <int P>
 class InterpolateI {
  public:
   InterpolateI(const sim::Clock& clock, const FrameSetup& frame, int latency)
-      : clock_(clock), frame_(frame), latency_(latency) {}
+      : clock_(clock), frame_(frame), latency_(latency), nq_(quantities_of(frame)) {}
   void tick(sim::Fifo<ColumnGroup<P>>& in, sim::Fifo<ColumnGroup<P>>& out);
   Activity activity;
   std::optional<sim::StallInjector> stalls;
 
  private:
-  ColumnGroup<P> lerp_i(const ColumnGroup<P>& c, const ColumnGroup<P>* next);
+  const ColumnGroup<P>& lerp_i(const ColumnGroup<P>& c, const ColumnGroup<P>* next);
   const sim::Clock& clock_;
   const FrameSetup& frame_;
-  int latency_;
+  int latency_, nq_;
   PlaneRegisters plane_;
   bool holding_ = false;
-  ColumnGroup<P> held_;  // valid while holding_
+  ColumnGroup<P> held_{};    // valid while holding_ (its first nq_ quantities)
+  ColumnGroup<P> lerped_{};  // lerp_i's result (unused quantities stay 0)
 };
 
 // Lerp in j against the previous beam (a beam FIFO of one beam of groups),
@@ -87,11 +94,12 @@ class InterpolateJK {
   std::optional<sim::StallInjector> stalls;
 
  private:
-  SampleGroup<P> sample(const ColumnGroup<P>& lo, const ColumnGroup<P>& hi);
+  const SampleGroup<P>& sample(const ColumnGroup<P>& lo, const ColumnGroup<P>& hi);
   const sim::Clock& clock_;
   const FrameSetup& frame_;
-  int latency_;
+  int latency_, nq_;
   PlaneRegisters plane_;
+  SampleGroup<P> sample_{};  // sample's result (colours stay 0 without pre-classification)
   sim::Fifo<ColumnGroup<P>> beam_;
   bool draining_ = false;  // emitting the plane's last beam (its j+1 neighbour is itself)
 };
@@ -116,12 +124,13 @@ class Gradient {
     SampleGroup<P> centre;
   };
   // `left`, `right`: the sample values beside lanes 0 and P-1 (over the ring).
-  GradientGroup<P> finish(float left, float right) const;
+  const GradientGroup<P>& finish(float left, float right);
   void emit(sim::Fifo<GradientGroup<P>>& out, const float* next_first);
   const sim::Clock& clock_;
   const FrameSetup& frame_;
   int latency_;
-  bool gradients_;
+  bool gradients_, colours_;
+  GradientGroup<P> finished_{};  // finish's result (zero gradients without gradients_, colours without colours_)
   sim::Fifo<SampleGroup<P>> beam1_;
   sim::Fifo<BeamValues<P>> beam2_;
   int drain_ = 0;  // groups of the last two beams to discard (in one cycle)
