@@ -381,10 +381,11 @@ void Shader<P>::tick(sim::Fifo<GradientGroup<P>>& in, sim::Fifo<ShadedGroup<P>>&
   const int q1 = v >= pg.v_lo && v <= pg.v_hi
                      ? int(std::min({int64_t(P), lanes_from(int64_t(pg.u_hi) + pg.shift_i + 1), lanes_from(sec.out_hi)}))
                      : 0;
+  const bool cropped = frame_.crop || !frame_.clips.empty();  // else every sample's visibility is 1
   uint64_t classified = 0;
   for (int q = q0; q < q1; ++q) {
     o.valid |= 1u << q;
-    const float w = ops::visibility(frame_, pg.pos_i(col0 + q - pg.shift_i), pg.pos_j(v), pg.pos_k);
+    const float w = cropped ? ops::visibility(frame_, pg.pos_i(col0 + q - pg.shift_i), pg.pos_j(v), pg.pos_k) : 1.0f;
     o.weight[size_t(q)] = w;
     if (!alpha_ || w == 0.0f) continue;
     arith::Rgba c =
