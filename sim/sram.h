@@ -4,7 +4,8 @@
 // - read(addr) in cycle t returns the value as of the start of t: a write in t is
 //   staged and lands in t+1, whatever order the units of t run in. The staging list
 //   holds at most write_ports entries and is applied lazily by the first access in a
-//   later cycle, so nothing runs between cycles.
+//   later cycle, so nothing runs between cycles; that access also resets the port
+//   counts, so every other access costs one compare of the cycle.
 // - More than read_ports reads or write_ports writes in one cycle, two writes to one
 //   address in one cycle, or an address >= entries: SimError.
 // Separate read and write ports (a two-port SRAM); a shared read/write port is not
@@ -37,27 +38,37 @@ class Sram {
   Sram& operator=(const Sram&) = delete;
 
   T read(size_t addr) {
-    land_staged();
-    const uint64_t now = clock_->now;
-    if (read_cycle_ != now) {
-      read_cycle_ = now;
-      reads_this_cycle_ = 0;
-    }
-    if (reads_this_cycle_ == read_ports_) fail_ports("read", addr, read_ports_);
+    sync();
+    if (reads_now_ == read_ports_) fail_ports("read", addr, read_ports_);
     if (addr >= entries_) fail_address("read", addr);
-    ++reads_this_cycle_;
+    ++reads_now_;
     ++reads_;
     return data_[addr];
   }
 
+  // N reads at once, addrs[r] into out[r]: the same checks and errors as N
+  // read() calls, one port compare for all of them.
+  template <int N>
+  void read_n(const size_t (&addrs)[N], T (&out)[N]) {
+    sync();
+    bool ok = reads_now_ + N <= read_ports_;
+    for (int r = 0; r < N; ++r) ok &= addrs[r] < entries_;
+    if (!ok) [[unlikely]] {  // one at a time, to fail where those reads would
+      for (int r = 0; r < N; ++r) out[r] = read(addrs[r]);
+      return;
+    }
+    reads_now_ += N;
+    reads_ += N;
+    for (int r = 0; r < N; ++r) out[r] = data_[addrs[r]];
+  }
+
   void write(size_t addr, T value) {
-    land_staged();
+    sync();
     if (staged_count_ == write_ports_) fail_ports("write", addr, write_ports_);
     if (addr >= entries_) fail_address("write", addr);
     for (unsigned i = 0; i < staged_count_; ++i)
       if (staged_[i].addr == addr) fail_address("second write in one cycle to", addr);
     staged_[staged_count_++] = Staged{addr, std::move(value)};
-    staged_cycle_ = clock_->now;
     ++writes_;
   }
 
@@ -65,13 +76,13 @@ class Sram {
   // return this cycle. preload: lands at once (table loads before a frame starts).
   T peek(size_t addr) const {
     if (addr >= entries_) fail_address("peek", addr);
-    if (staged_cycle_ != clock_->now)
+    if (cycle_ != clock_->now)
       for (unsigned i = 0; i < staged_count_; ++i)
         if (staged_[i].addr == addr) return staged_[i].value;
     return data_[addr];
   }
   void preload(size_t addr, T value) {
-    land_staged();
+    sync();
     if (addr >= entries_) fail_address("preload", addr);
     data_[addr] = std::move(value);
   }
@@ -96,11 +107,17 @@ class Sram {
     T value{};
   };
 
-  // Writes staged in an earlier cycle land now (the clock only moves forward).
-  void land_staged() {
-    if (staged_count_ == 0 || staged_cycle_ == clock_->now) return;
+  // The first access of a cycle: writes staged in an earlier one land (the clock
+  // only moves forward) and the port counts start again. One compare per access.
+  void sync() {
+    if (cycle_ != clock_->now) [[unlikely]]
+      new_cycle();
+  }
+  [[gnu::noinline]] void new_cycle() {
     for (unsigned i = 0; i < staged_count_; ++i) data_[staged_[i].addr] = std::move(staged_[i].value);
     staged_count_ = 0;
+    reads_now_ = 0;
+    cycle_ = clock_->now;
   }
 
   [[noreturn, gnu::cold, gnu::noinline]] void fail_ports(const char* op, size_t addr, unsigned ports) const {
@@ -119,11 +136,10 @@ class Sram {
   unsigned bits_per_entry_, read_ports_, write_ports_;
   uint64_t storage_bits_;
   std::vector<T> data_;
-  std::vector<Staged> staged_;  // write_ports slots, staged_count_ in use
+  uint64_t cycle_ = UINT64_MAX;  // of the last access: staged_ and reads_now_ belong to it
+  std::vector<Staged> staged_;  // write_ports slots, staged_count_ in use (this cycle's writes)
   unsigned staged_count_ = 0;
-  uint64_t staged_cycle_ = 0;
-  uint64_t read_cycle_ = UINT64_MAX;
-  unsigned reads_this_cycle_ = 0;
+  unsigned reads_now_ = 0;
   uint64_t reads_ = 0, writes_ = 0;
 };
 

@@ -388,6 +388,53 @@ TEST(Sram, PortAndAddressErrorsNameSramCycleAndNumbers) {
   EXPECT_PRED2(contains, error_of([&] { two.write(4, 2); }), "second write in one cycle to address 4");
 }
 
+TEST(Sram, ReadNChecksLikeReadsOneAtATime) {
+  Clock clock;
+  Sram<int> s(clock, "t.n", 8, 16, 4, 1);
+  for (int a = 0; a < 8; ++a) s.preload(size_t(a), 10 + a);
+  s.write(2, 99);  // lands next cycle: read_n sees the old value
+  const size_t addrs[3] = {2, 5, 7};
+  int out[3];
+  s.read_n(addrs, out);
+  EXPECT_EQ(out[0], 12);
+  EXPECT_EQ(out[1], 15);
+  EXPECT_EQ(out[2], 17);
+  EXPECT_EQ(s.reads(), 3u);
+  int one[1];
+  s.read_n<1>({0}, one);  // the fourth port
+  EXPECT_PRED2(contains, error_of([&] { s.read_n<1>({1}, one); }),
+               "read of address 1 at cycle 0 exceeds its 4 read ports");
+  ++clock.now;
+  s.read(6);
+  // Three ports left: the last read of the four fails, as read() would.
+  const size_t four[4] = {0, 1, 3, 4};
+  int out4[4];
+  EXPECT_PRED2(contains, error_of([&] { s.read_n(four, out4); }), "read of address 4 at cycle 1 exceeds its 4");
+  ++clock.now;
+  const size_t bad[4] = {2, 8, 1, 1};  // the address error comes first
+  EXPECT_PRED2(contains, error_of([&] { s.read_n(bad, out4); }), "read address 8 at cycle 2 (entries 8)");
+  ++clock.now;
+  s.read_n(addrs, out);
+  EXPECT_EQ(out[0], 99);
+}
+
+TEST(Sram, PortsResetEachCycleAfterAnyAccess) {
+  Clock clock;
+  Sram<int> s(clock, "t.c", 4, 8, 1, 2);
+  s.write(0, 1);
+  s.write(1, 2);
+  ++clock.now;
+  EXPECT_EQ(s.peek(0), 1);  // staged in an earlier cycle: visible before anything lands
+  s.read(0);  // lands the staged writes and frees the write ports
+  s.write(0, 3);
+  s.write(1, 4);
+  EXPECT_PRED2(contains, error_of([&] { s.write(2, 5); }), "exceeds its 2 write ports");
+  EXPECT_EQ(s.peek(1), 2);
+  clock.now += 3;
+  EXPECT_EQ(s.read(1), 4);
+  EXPECT_EQ(s.writes(), 4u);
+}
+
 // ---------------------------------------------------------------- Delay
 
 TEST(Delay, OutputExactlyLatencyCyclesLater) {
