@@ -9,7 +9,6 @@
 namespace vpsim::hw {
 
 namespace {
-constexpr int kMaxBanks = 16;
 constexpr size_t kWriteBuffer = 64;  // entries of the de-skew write buffer
 
 // Voxels one burst spans along object axis a (within the volume): the mapper
@@ -28,15 +27,16 @@ int burst_extent(const VoxelMapper& m, int a) {
 
 SliceMemory::SliceMemory(const sim::Clock& clock, const FrameSetup& frame, int pipelines, int slots, int groups,
                          int voxel_bits)
-    : pipelines_(pipelines), lane_bits_(std::countr_zero(unsigned(pipelines))), slots_(slots), groups_(groups),
-      beams_(frame.pdims[1] + 2) {  // beams -1 .. Nj
-  VPSIM_CHECK(pipelines > 0 && (pipelines & (pipelines - 1)) == 0 && groups > 0);
-  const size_t entries = size_t(slots) * size_t(beams_) * size_t(groups_);
+    : pipelines_(pipelines), slots_(slots),
+      layout_{std::countr_zero(unsigned(pipelines)), groups, frame.pdims[1] + 2} {  // beams -1 .. Nj
+  VPSIM_CHECK(pipelines > 0 && pipelines <= kMaxBanks && (pipelines & (pipelines - 1)) == 0 && groups > 0);
+  const size_t entries = size_t(slots) * size_t(layout_.beams) * size_t(groups);
   // Four reads per cycle (slices t-1 .. t+2); writes: a burst's words and their
   // edge copies can land in one bank in one cycle.
   for (int q = 0; q < pipelines; ++q)
     banks_.push_back(std::make_unique<sim::Sram<uint16_t>>(clock, "slices.bank" + std::to_string(q), entries,
                                                            unsigned(voxel_bits), 4, kWritePorts));
+  for (int q = 0; q < pipelines; ++q) bank_ptr_[q] = banks_[size_t(q)].get();
 }
 
 uint64_t SliceMemory::storage_bits() const {
@@ -76,10 +76,13 @@ SliceLoader::SliceLoader(const sim::Clock& clock, const FrameSetup& frame, Voxel
   issued_for_.assign(memory.mapper().bursts(), -1);
   queue_.reserve(memory.mapper().bursts());  // each burst once per section, unless too few slots
   for (int a = 0; a < 2; ++a) burst_step_[size_t(a)] = burst_extent(memory.mapper(), frame.perm[a]);
+  // A voxel has at most one copy per window column in each of three beams.
+  burst_writes_max_ = kBurstWords * size_t(window_) * 3;
+  pending_.resize(kWriteBuffer + burst_writes_max_);
 }
 
 bool SliceLoader::done() const {
-  return allocated_ == entries() && next_request_ == queue_.size() && pending_head_ == pending_.size();
+  return allocated_ == entries() && next_request_ == queue_.size() && pending_head_ == pending_end_;
 }
 
 // An entry gets a slot as soon as the entry that held it is no longer needed;
@@ -138,74 +141,97 @@ void SliceLoader::issue() {
   progress_ = true;
 }
 
-void SliceLoader::store(int i, int j, int n, int slot, int col0, uint16_t v) {
+// The copies of edge voxel (i, j) of entry n, local column l, within the
+// window (columns -1 and Ni .., beams -1 and Nj), the voxel itself included.
+SliceLoader::PendingWrite* SliceLoader::store_edge(PendingWrite* out, int i, int j, int l, uint32_t n, int slot,
+                                                   uint16_t v) const {
   const int ni = frame_.pdims[0], nj = frame_.pdims[1];
-  // The voxel and its edge copies within the window: columns -1 and Ni ..
-  // (padding), beams -1 and Nj.
-  const int win_hi = col0 + window_ - 1;
-  const int i_lo = std::max(col0, i == 0 ? -1 : i), i_hi = std::min(win_hi, i == ni - 1 ? win_hi : i);
+  const SliceMemory::Layout m = slices_.layout();
+  const int d_lo = std::max(-l, i == 0 ? -1 : 0), d_hi = std::min(window_ - 1 - l, i == ni - 1 ? window_ : 0);
   const int j_lo = j == 0 ? -1 : j, j_hi = j == nj - 1 ? nj : j;
   for (int jj = j_lo; jj <= j_hi; ++jj)
-    for (int ii = i_lo; ii <= i_hi; ++ii) pending_.push_back({ii - col0, jj, n, slot, v});
-  peak_pending_ = std::max<uint64_t>(peak_pending_, pending_.size() - pending_head_);
+    for (int d = d_lo; d <= d_hi; ++d)
+      *out++ = {uint32_t(m.address(l + d, jj, slot)), n, v, uint8_t(m.bank(l + d))};
+  return out;
 }
 
 // Drains the write buffer in order, as far as each bank's write ports allow.
 void SliceLoader::write_back() {
-  unsigned used[kMaxBanks] = {};
-  while (pending_head_ < pending_.size()) {
-    const PendingWrite& w = pending_[pending_head_];
-    unsigned& n = used[slices_.bank_of(w.l)];
-    if (n == SliceMemory::kWritePorts) break;
-    ++n;
-    slices_.write(w.l, w.j, w.slot, w.v);
-    ++writes_;
-    if (--remaining_[size_t(w.n)] == 0) completed_at_[size_t(w.n)] = clock_.now;
-    ++pending_head_;
-    progress_ = true;
+  if (pending_head_ == pending_end_) return;
+  unsigned used[SliceMemory::kMaxBanks] = {};
+  const uint64_t now = clock_.now;
+  size_t h = pending_head_;
+  for (; h < pending_end_; ++h) {
+    const PendingWrite& w = pending_[h];
+    if (used[w.bank]++ == SliceMemory::kWritePorts) break;
+    slices_.write_at(w.bank, w.addr, w.v);
+    if (--remaining_[w.entry] == 0) completed_at_[w.entry] = now;
   }
-  if (pending_head_ == pending_.size()) {
-    pending_.clear();
-    pending_head_ = 0;
-  }
+  if (h == pending_head_) return;
+  writes_ += h - pending_head_;
+  progress_ = true;
+  pending_head_ = h;
+  if (pending_head_ == pending_end_) pending_head_ = pending_end_ = 0;
+}
+
+// Room for one burst's writes at the buffer's end: move the waiting ones to the
+// front when needed (fewer than kWriteBuffer wait whenever a burst is taken).
+void SliceLoader::make_room() {
+  if (pending_.size() - pending_end_ >= burst_writes_max_) return;
+  std::copy(pending_.begin() + ptrdiff_t(pending_head_), pending_.begin() + ptrdiff_t(pending_end_), pending_.begin());
+  pending_end_ -= pending_head_;
+  pending_head_ = 0;
+  VPSIM_CHECK(pending_.size() - pending_end_ >= burst_writes_max_);
 }
 
 void SliceLoader::accept(const BurstResponse& r) {
   const BurstVoxels bv = memory_.mapper().voxels_of(r.burst);
+  make_room();
+  PendingWrite* out = &pending_[pending_end_];
+  // Locals: the stores below would make the compiler reload members.
   const int lo = allocated_ - slices_.slots();  // entries [lo, allocated_) hold slots
+  const int allocated = allocated_, nk = nk_, window = window_, ni = frame_.pdims[0], nj = frame_.pdims[1];
+  const size_t pi = size_t(frame_.perm[0]), pj = size_t(frame_.perm[1]), pk = size_t(frame_.perm[2]);
+  const bool flip_k = frame_.flip_k;
+  const SliceMemory::Layout m = slices_.layout();
   int last_t = -1, n = 0, col0 = 0, slot = 0;  // a burst spans at most a few slices: look each up once
-  size_t slot_base = 0;
-  for (unsigned w = 0; w < kBurstWords; ++w) {
-    if (!((bv.valid >> w) & 1u)) continue;
-    const std::array<int, 3> obj{bv.at[w].x, bv.at[w].y, bv.at[w].z};
-    const int i = obj[size_t(frame_.perm[0])], j = obj[size_t(frame_.perm[1])], k = obj[size_t(frame_.perm[2])];
-    const int t = frame_.flip_k ? nk_ - 1 - k : k;
+  uint8_t* seen_slot = nullptr;
+  for (unsigned valid = bv.valid; valid != 0; valid &= valid - 1) {
+    const unsigned w = unsigned(std::countr_zero(valid));
+    const int obj[3] = {bv.at[w].x, bv.at[w].y, bv.at[w].z};
+    const int i = obj[pi], j = obj[pj], k = obj[pk];
+    const int t = flip_k ? nk - 1 - k : k;
     if (t != last_t) {
       // The one entry of slice t holding a slot, if any (slots <= Nk).
       last_t = t;
       n = seq_of_[size_t(t)];
-      if (n < lo) n += (lo - n + nk_ - 1) / nk_ * nk_;
-      if (n < allocated_) {
+      if (n < lo) n += (lo - n + nk - 1) / nk * nk;
+      if (n < allocated) {
         col0 = section_of(n).col0;
         slot = slot_of(n);
-        slot_base = size_t(slot) * slot_voxels_;
+        seen_slot = &written_[size_t(slot) * slot_voxels_];
       }
     }
-    if (n >= allocated_) continue;  // no slot: read again later
+    if (n >= allocated) continue;  // no slot: read again later
     const int l = i - col0;
-    if (l < 0 || l >= window_) continue;  // another section's column
-    uint8_t& seen = written_[slot_base + size_t(j) * size_t(window_) + size_t(l)];
+    if (l < 0 || l >= window) continue;  // another section's column
+    uint8_t& seen = seen_slot[size_t(j) * size_t(window) + size_t(l)];
     if (seen) continue;
     seen = 1;
-    store(i, j, n, slot, col0, r.words[w]);
+    if (i > 0 && i < ni - 1 && j > 0 && j < nj - 1) [[likely]]  // no edge copies
+      *out++ = {uint32_t(m.address(l, j, slot)), uint32_t(n), r.words[w], uint8_t(m.bank(l))};
+    else
+      out = store_edge(out, i, j, l, uint32_t(n), slot, r.words[w]);
   }
+  pending_end_ = size_t(out - pending_.data());
+  peak_pending_ = std::max<uint64_t>(peak_pending_, pending_end_ - pending_head_);
 }
 
 void SliceLoader::tick() {
   write_back();
   // A response is taken only while the write buffer has room for its voxels.
   auto& responses = memory_.response_fifo();
-  for (int k = 0; k < 2 && responses.can_pop() && pending_.size() - pending_head_ < kWriteBuffer; ++k) {
+  for (int k = 0; k < 2 && responses.can_pop() && pending_end_ - pending_head_ < kWriteBuffer; ++k) {
     accept(responses.pop());
     progress_ = true;
   }

@@ -33,32 +33,56 @@ namespace vpsim::hw {
 
 class SliceMemory {
  public:
+  // Where local column l of beam j in `slot` lives. A value, so a unit can keep
+  // it in registers in its per-voxel loops.
+  struct Layout {
+    int lane_bits, groups, beams;
+    size_t bank(int l) const { return size_t(l & ((1 << lane_bits) - 1)); }
+    size_t group_address(int g, int j, int slot) const {
+      return (size_t(slot) * size_t(beams) + size_t(j + 1)) * size_t(groups) + size_t(g);
+    }
+    size_t address(int l, int j, int slot) const { return group_address(l >> lane_bits, j, slot); }
+  };
+
   SliceMemory(const sim::Clock& clock, const FrameSetup& frame, int pipelines, int slots, int groups, int voxel_bits);
 
   int slots() const { return slots_; }
   int pipelines() const { return pipelines_; }
-  int groups_per_beam() const { return groups_; }
+  int groups_per_beam() const { return layout_.groups; }
+  const Layout& layout() const { return layout_; }
   uint64_t storage_bits() const;
   // The voxels of group g (local columns g*P .. g*P + P-1) of beam j in
   // `slot`: lane q's from bank q, all at one address. P must be pipelines().
   template <int P>
   void read_group(int g, int j, int slot, uint16_t (&v)[P]) {
-    const size_t a = group_address(g, j, slot);
-    for (int q = 0; q < P; ++q) v[q] = banks_[size_t(q)]->read(a);
+    const size_t a = layout_.group_address(g, j, slot);
+    for (int q = 0; q < P; ++q) v[q] = bank_ptr_[q]->read(a);
   }
-  void write(int l, int j, int slot, uint16_t v) { banks_[bank_of(l)]->write(address(l, j, slot), v); }
-  size_t bank_of(int l) const { return size_t(l & (pipelines_ - 1)); }
+  // read_group for S slots at once, v[s] from slots[s]: one port check per bank.
+  template <int S, int P>
+  void read_groups(int g, int j, const int (&slots)[S], uint16_t (&v)[S][P]) {
+    size_t a[S];
+    for (int s = 0; s < S; ++s) a[s] = layout_.group_address(g, j, slots[s]);
+    for (int q = 0; q < P; ++q) {
+      uint16_t b[S];
+      bank_ptr_[q]->read_n(a, b);
+      for (int s = 0; s < S; ++s) v[s][q] = b[s];
+    }
+  }
+  void write(int l, int j, int slot, uint16_t v) { write_at(bank_of(l), layout_.address(l, j, slot), v); }
+  // write() with bank and address already worked out (the loader's write buffer).
+  void write_at(size_t bank, size_t addr, uint16_t v) { bank_ptr_[bank]->write(addr, v); }
+  size_t bank_of(int l) const { return layout_.bank(l); }
   const sim::Sram<uint16_t>& bank(int q) const { return *banks_[size_t(q)]; }  // for traces
   static constexpr unsigned kWritePorts = 4;  // per bank and cycle: half a 2x2x2 block
+  static constexpr int kMaxBanks = 16;
   void register_stats(sim::Registry& registry);
 
  private:
-  size_t group_address(int g, int j, int slot) const {
-    return (size_t(slot) * size_t(beams_) + size_t(j + 1)) * size_t(groups_) + size_t(g);
-  }
-  size_t address(int l, int j, int slot) const { return group_address(l >> lane_bits_, j, slot); }
-  int pipelines_, lane_bits_, slots_, groups_, beams_;
+  int pipelines_, slots_;
+  Layout layout_;
   std::vector<std::unique_ptr<sim::Sram<uint16_t>>> banks_;
+  sim::Sram<uint16_t>* bank_ptr_[kMaxBanks] = {};  // banks_[q].get(): one load less per access
 };
 
 class SliceLoader {
@@ -87,7 +111,7 @@ class SliceLoader {
   // voxel writes waiting in the de-skew buffer, bursts queued but not requested.
   int entries_allocated() const { return allocated_; }  // for traces
   int entries_released() const { return released_; }
-  size_t write_buffer() const { return pending_.size() - pending_head_; }
+  size_t write_buffer() const { return pending_end_ - pending_head_; }
   size_t queued_bursts() const { return queue_.size() - next_request_; }
   void register_stats(sim::Registry& registry);
 
@@ -95,7 +119,9 @@ class SliceLoader {
   void allocate_next();
   void issue();
   void accept(const BurstResponse& r);
-  void store(int i, int j, int n, int slot, int col0, uint16_t v);  // entry n: its slot and section's col0
+  struct PendingWrite;
+  PendingWrite* store_edge(PendingWrite* out, int i, int j, int l, uint32_t n, int slot, uint16_t v) const;
+  void make_room();
   void write_back();
   int entries() const { return int(sections_.size()) * nk_; }
   const Section& section_of(int n) const { return sections_[size_t(n / nk_)]; }
@@ -116,12 +142,15 @@ class SliceLoader {
   std::vector<uint8_t> written_;       // per slot, window_ x Nj: voxel (l, j) on chip
   std::vector<int> remaining_;         // per entry: voxel writes (edge copies included) still missing
   std::vector<uint64_t> completed_at_; // per entry: cycle of its last write
-  struct PendingWrite {
-    int l, j, n, slot;  // local column, beam, entry and its slot
+  struct PendingWrite {  // a voxel write, its bank and address worked out when stored
+    uint32_t addr;
+    uint32_t entry;
     uint16_t v;
+    uint8_t bank;
   };
-  std::vector<PendingWrite> pending_;  // the de-skew write buffer, in arrival order
-  size_t pending_head_ = 0;
+  std::vector<PendingWrite> pending_;  // the de-skew write buffer: [head, end) in arrival order
+  size_t pending_head_ = 0, pending_end_ = 0;
+  size_t burst_writes_max_ = 0;        // most writes one burst can add, edge copies included
   uint64_t peak_pending_ = 0;
   struct Queued {
     uint32_t burst;
