@@ -54,6 +54,7 @@ SliceLoader::SliceLoader(const sim::Clock& clock, const FrameSetup& frame, Voxel
     : clock_(clock), frame_(frame), memory_(memory), slices_(slices), nk_(frame.pdims[2]), order_(std::move(order)),
       sections_(std::move(sections)) {
   VPSIM_CHECK(int(order_.size()) == nk_ && !sections_.empty() && slices.slots() <= nk_);
+  entries_ = int(sections_.size()) * nk_;
   seq_of_.assign(size_t(nk_), -1);
   for (size_t n = 0; n < order_.size(); ++n) seq_of_[size_t(order_[n])] = int(n);
   // Bursts are aligned in object coordinates: object slice k shares bursts
@@ -76,6 +77,21 @@ SliceLoader::SliceLoader(const sim::Clock& clock, const FrameSetup& frame, Voxel
   issued_for_.assign(memory.mapper().bursts(), -1);
   queue_.reserve(memory.mapper().bursts());  // each burst once per section, unless too few slots
   for (int a = 0; a < 2; ++a) burst_step_[size_t(a)] = burst_extent(memory.mapper(), frame.perm[a]);
+  // Burst ids number the burst grid in raster order (voxel_mapper.h): one
+  // burst along i is a fixed step in id.
+  const auto& grid = memory.mapper().grid();
+  burst_stride_i_ = frame.perm[0] == 0 ? 1 : frame.perm[0] == 1 ? grid[0] : grid[0] * grid[1];
+  if (burst_step_[0] < memory.mapper().dims()[size_t(frame.perm[0])]) {
+    std::array<int, 3> p{0, 0, 0};
+    p[size_t(frame.perm[0])] = burst_step_[0];
+    VPSIM_CHECK_EQ(memory.mapper().burst_of(p[0], p[1], p[2]), memory.mapper().burst_of(0, 0, 0) + burst_stride_i_);
+  }
+  holder_.assign(size_t(nk_), Holder{});
+  const SliceMemory::Layout& m = slices.layout();
+  decode_ = {size_t(frame.perm[0]), size_t(frame.perm[1]), size_t(frame.perm[2]), frame.flip_k ? nk_ - 1 : 0,
+             frame.flip_k ? -1 : 1, unsigned(frame.pdims[0] - 2), unsigned(frame.pdims[1] - 2), unsigned(window_),
+             m.groups, m.lane_bits, slices.pipelines() - 1};
+  next_group_end_ = group_end(0);
   // A voxel has at most one copy per window column in each of three beams.
   burst_writes_max_ = kBurstWords * size_t(window_) * 3;
   pending_.resize(kWriteBuffer + burst_writes_max_);
@@ -91,13 +107,15 @@ bool SliceLoader::done() const {
 void SliceLoader::allocate_next() {
   constexpr int kQueued = 1 << 30;
   const int slots = slices_.slots();
-  const auto group_end = [&](int n) { return n / nk_ * nk_ + group_end_[size_t(n % nk_)]; };
-  while (allocated_ < entries() && allocated_ - slots < released_ &&
-         (group_end(allocated_) - slots < released_ ||  // the whole group fits
+  while (allocated_ < entries_ && allocated_ - slots < released_ &&
+         (next_group_end_ - slots < released_ ||  // the whole group fits
           allocated_ <= released_ + 3)) {  // or the current plane needs it: take what fits (re-reads)
     const int n = allocated_++;
+    next_group_end_ = allocated_ < entries_ ? group_end(allocated_) : 0;
     const int t = order_[size_t(n % nk_)];
     const Section& sec = section_of(n);
+    holder_[size_t(t)] = {n, sec.col0, &written_[size_t(slot_of(n)) * slot_voxels_],
+                          slices_.layout().address(0, 0, slot_of(n))};
     uint8_t* seen = &written_[size_t(slot_of(n)) * slot_voxels_];
     std::fill(seen, seen + slot_voxels_, 0);
     const VoxelMapper& map = memory_.mapper();
@@ -108,15 +126,16 @@ void SliceLoader::allocate_next() {
     const int step_i = burst_step_[0];
     const int i_lo = std::max(0, sec.col0) / step_i * step_i;
     const int i_hi = std::min(frame_.pdims[0] - 1, sec.col0 + window_ - 1);
-    for (int j = 0; j < frame_.pdims[1]; j += burst_step_[1])
-      for (int i = i_lo; i <= i_hi; i += step_i) {
-        obj[size_t(frame_.perm[1])] = j;
-        obj[size_t(frame_.perm[0])] = i;
-        const uint32_t b = map.burst_of(obj[0], obj[1], obj[2]);
+    obj[size_t(frame_.perm[0])] = i_lo;
+    for (int j = 0; j < frame_.pdims[1]; j += burst_step_[1]) {
+      obj[size_t(frame_.perm[1])] = j;
+      uint32_t b = map.burst_of(obj[0], obj[1], obj[2]);
+      for (int i = i_lo; i <= i_hi; i += step_i, b += burst_stride_i_) {  // the next burst along i
         if (covers_until_[b] > n) continue;
         covers_until_[b] = kQueued;
         queue_.push_back({b, n / nk_});
       }
+    }
     progress_ = true;
   }
 }
@@ -160,17 +179,22 @@ void SliceLoader::write_back() {
   if (pending_head_ == pending_end_) return;
   unsigned used[SliceMemory::kMaxBanks] = {};
   const uint64_t now = clock_.now;
-  size_t h = pending_head_;
-  for (; h < pending_end_; ++h) {
-    const PendingWrite& w = pending_[h];
-    if (used[w.bank]++ == SliceMemory::kWritePorts) break;
-    slices_.write_at(w.bank, w.addr, w.v);
-    if (--remaining_[w.entry] == 0) completed_at_[w.entry] = now;
+  // Locals: the SRAM's stores would make the compiler reload members.
+  const PendingWrite* const first = &pending_[pending_head_];
+  const PendingWrite* const end = pending_.data() + pending_end_;
+  int* const remaining = remaining_.data();
+  uint64_t* const completed_at = completed_at_.data();
+  SliceMemory& slices = slices_;
+  const PendingWrite* w = first;
+  for (; w != end; ++w) {
+    if (used[w->bank]++ == SliceMemory::kWritePorts) break;
+    slices.write_at(w->bank, w->addr, w->v);
+    if (--remaining[w->entry] == 0) completed_at[w->entry] = now;
   }
-  if (h == pending_head_) return;
-  writes_ += h - pending_head_;
+  if (w == first) return;
+  writes_ += uint64_t(w - first);
   progress_ = true;
-  pending_head_ = h;
+  pending_head_ += size_t(w - first);
   if (pending_head_ == pending_end_) pending_head_ = pending_end_ = 0;
 }
 
@@ -189,39 +213,32 @@ void SliceLoader::accept(const BurstResponse& r) {
   make_room();
   PendingWrite* out = &pending_[pending_end_];
   // Locals: the stores below would make the compiler reload members.
+  const Decode d = decode_;
   const int lo = allocated_ - slices_.slots();  // entries [lo, allocated_) hold slots
-  const int allocated = allocated_, nk = nk_, window = window_, ni = frame_.pdims[0], nj = frame_.pdims[1];
-  const size_t pi = size_t(frame_.perm[0]), pj = size_t(frame_.perm[1]), pk = size_t(frame_.perm[2]);
-  const bool flip_k = frame_.flip_k;
-  const SliceMemory::Layout m = slices_.layout();
-  int last_t = -1, n = 0, col0 = 0, slot = 0;  // a burst spans at most a few slices: look each up once
-  uint8_t* seen_slot = nullptr;
+  int last_t = -1;  // a burst spans at most a few slices: look each up once
+  Holder h;
+  bool has_slot = false;
   for (unsigned valid = bv.valid; valid != 0; valid &= valid - 1) {
     const unsigned w = unsigned(std::countr_zero(valid));
     const int obj[3] = {bv.at[w].x, bv.at[w].y, bv.at[w].z};
-    const int i = obj[pi], j = obj[pj], k = obj[pk];
-    const int t = flip_k ? nk - 1 - k : k;
+    const int i = obj[d.pi], j = obj[d.pj], t = d.t_of_k0 + d.t_per_k * obj[d.pk];
     if (t != last_t) {
-      // The one entry of slice t holding a slot, if any (slots <= Nk).
+      // The one entry of slice t holding a slot, if any: its latest (slots <= Nk).
       last_t = t;
-      n = seq_of_[size_t(t)];
-      if (n < lo) n += (lo - n + nk - 1) / nk * nk;
-      if (n < allocated) {
-        col0 = section_of(n).col0;
-        slot = slot_of(n);
-        seen_slot = &written_[size_t(slot) * slot_voxels_];
-      }
+      h = holder_[size_t(t)];
+      has_slot = h.entry >= lo;
     }
-    if (n >= allocated) continue;  // no slot: read again later
-    const int l = i - col0;
-    if (l < 0 || l >= window) continue;  // another section's column
-    uint8_t& seen = seen_slot[size_t(j) * size_t(window) + size_t(l)];
+    if (!has_slot) continue;  // read again later
+    const int l = i - h.col0;
+    if (unsigned(l) >= d.window) continue;  // another section's column
+    uint8_t& seen = h.written[size_t(j) * d.window + unsigned(l)];
     if (seen) continue;
     seen = 1;
-    if (i > 0 && i < ni - 1 && j > 0 && j < nj - 1) [[likely]]  // no edge copies
-      *out++ = {uint32_t(m.address(l, j, slot)), uint32_t(n), r.words[w], uint8_t(m.bank(l))};
+    if (unsigned(i - 1) < d.ni_inner && unsigned(j - 1) < d.nj_inner) [[likely]]  // no edge copies
+      *out++ = {uint32_t(h.base + size_t(j * d.groups + (l >> d.lane_bits))), uint32_t(h.entry), r.words[w],
+                uint8_t(l & d.lane_mask)};
     else
-      out = store_edge(out, i, j, l, uint32_t(n), slot, r.words[w]);
+      out = store_edge(out, i, j, l, uint32_t(h.entry), slot_of(h.entry), r.words[w]);
   }
   pending_end_ = size_t(out - pending_.data());
   peak_pending_ = std::max<uint64_t>(peak_pending_, pending_end_ - pending_head_);

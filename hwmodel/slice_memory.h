@@ -123,7 +123,9 @@ class SliceLoader {
   PendingWrite* store_edge(PendingWrite* out, int i, int j, int l, uint32_t n, int slot, uint16_t v) const;
   void make_room();
   void write_back();
-  int entries() const { return int(sections_.size()) * nk_; }
+  int entries() const { return entries_; }
+  // Last entry of the group of slices sharing entry n's bursts.
+  int group_end(int n) const { return n / nk_ * nk_ + group_end_[size_t(n % nk_)]; }
   const Section& section_of(int n) const { return sections_[size_t(n / nk_)]; }
 
   const sim::Clock& clock_;
@@ -135,7 +137,22 @@ class SliceLoader {
   std::vector<int> seq_of_;            // sequence index by slice t
   std::vector<Section> sections_;      // in processing order
   std::vector<int> group_end_;         // by sequence index: last index of the slices sharing its bursts
+  int entries_ = 0;                    // sections x Nk
   int allocated_ = 0;                  // entries [0, allocated_) hold (or held) a slot
+  int next_group_end_ = 0;             // group_end(allocated_)
+  struct Holder {                      // per slice t: its latest entry given a slot
+    int entry = -(1 << 30), col0 = 0;
+    uint8_t* written = nullptr;        // its slot's part of written_
+    size_t base = 0;                   // its slot's bank address of local column 0, beam 0
+  };
+  std::vector<Holder> holder_;
+  struct Decode {                      // what accept needs of the frame, in registers
+    size_t pi, pj, pk;                 // object axes of i, j, k
+    int t_of_k0, t_per_k;              // t = t_of_k0 + t_per_k * k
+    unsigned ni_inner, nj_inner;       // Ni - 2, Nj - 2: (i - 1) below it means no edge copies along i
+    unsigned window;
+    int groups, lane_bits, lane_mask;
+  } decode_{};
   int released_ = 0;
   int window_ = 0;                     // local columns of a section (groups x P)
   size_t slot_voxels_ = 0;             // window_ x Nj
@@ -160,6 +177,7 @@ class SliceLoader {
   size_t next_request_ = 0;
   int next_module_ = -1;               // module of queue_[next_request_], once looked up
   std::array<int, 2> burst_step_{1, 1};  // voxels per burst along i and j
+  uint32_t burst_stride_i_ = 1;          // burst id step from one burst to the next along i
   // Per burst: entries below this get its voxels (it was requested, or is
   // queued, while they held slots). -1: never requested.
   std::vector<int> covers_until_;
