@@ -144,10 +144,10 @@ void SliceLoader::issue() {
   // In order: a burst waits while its module's request FIFO is full.
   if (next_request_ == queue_.size()) return;
   const auto [b, section] = queue_[next_request_];
-  if (next_module_ < 0) next_module_ = int(memory_.mapper().location(b).module);  // once per burst
-  auto& fifo = memory_.request_fifo(unsigned(next_module_));
+  if (!next_fifo_) next_fifo_ = &memory_.request_fifo(memory_.mapper().location(b).module);  // once per burst
+  auto& fifo = *next_fifo_;
   if (!fifo.can_push()) return;
-  next_module_ = -1;
+  next_fifo_ = nullptr;
   fifo.push({uint64_t(b), b});
   if (issued_for_[b] == section)
     ++reread_;
@@ -245,15 +245,15 @@ void SliceLoader::accept(const BurstResponse& r) {
 }
 
 void SliceLoader::tick() {
-  write_back();
+  if (pending_head_ != pending_end_) write_back();
   // A response is taken only while the write buffer has room for its voxels.
   auto& responses = memory_.response_fifo();
   for (int k = 0; k < 2 && responses.can_pop() && pending_end_ - pending_head_ < kWriteBuffer; ++k) {
     accept(responses.pop());
     progress_ = true;
   }
-  allocate_next();
-  issue();
+  if (allocated_ < entries_ && allocated_ - slices_.slots() < released_) allocate_next();  // its first test
+  if (next_request_ != queue_.size()) issue();
 }
 
 void SliceLoader::register_stats(sim::Registry& registry) {

@@ -175,7 +175,7 @@ class SliceLoader {
   };
   std::vector<Queued> queue_;          // bursts to request, in order
   size_t next_request_ = 0;
-  int next_module_ = -1;               // module of queue_[next_request_], once looked up
+  sim::Fifo<BurstRequest>* next_fifo_ = nullptr;  // of queue_[next_request_]'s module, once looked up
   std::array<int, 2> burst_step_{1, 1};  // voxels per burst along i and j
   uint32_t burst_stride_i_ = 1;          // burst id step from one burst to the next along i
   // Per burst: entries below this get its voxels (it was requested, or is
