@@ -92,6 +92,8 @@ SliceLoader::SliceLoader(const sim::Clock& clock, const FrameSetup& frame, Voxel
              frame.flip_k ? -1 : 1, unsigned(frame.pdims[0] - 2), unsigned(frame.pdims[1] - 2), unsigned(window_),
              m.groups, m.lane_bits, slices.pipelines() - 1};
   next_group_end_ = group_end(0);
+  // PendingWrite keeps bank addresses in 32 bits.
+  VPSIM_CHECK(uint64_t(slices.slots()) * uint64_t(m.beams) * uint64_t(m.groups) <= UINT32_MAX);
   // A voxel has at most one copy per window column in each of three beams.
   burst_writes_max_ = kBurstWords * size_t(window_) * 3;
   pending_.resize(kWriteBuffer + burst_writes_max_);
