@@ -9,7 +9,6 @@
 namespace vpsim::hw {
 
 namespace {
-constexpr int kMaxBanks = 16;
 constexpr size_t kWriteBuffer = 64;  // entries of the de-skew write buffer
 
 // Voxels one burst spans along object axis a (within the volume): the mapper
@@ -28,15 +27,16 @@ int burst_extent(const VoxelMapper& m, int a) {
 
 SliceMemory::SliceMemory(const sim::Clock& clock, const FrameSetup& frame, int pipelines, int slots, int groups,
                          int voxel_bits)
-    : pipelines_(pipelines), lane_bits_(std::countr_zero(unsigned(pipelines))), slots_(slots), groups_(groups),
-      beams_(frame.pdims[1] + 2) {  // beams -1 .. Nj
-  VPSIM_CHECK(pipelines > 0 && (pipelines & (pipelines - 1)) == 0 && groups > 0);
-  const size_t entries = size_t(slots) * size_t(beams_) * size_t(groups_);
+    : pipelines_(pipelines), slots_(slots),
+      layout_{std::countr_zero(unsigned(pipelines)), groups, frame.pdims[1] + 2} {  // beams -1 .. Nj
+  VPSIM_CHECK(pipelines > 0 && pipelines <= kMaxBanks && (pipelines & (pipelines - 1)) == 0 && groups > 0);
+  const size_t entries = size_t(slots) * size_t(layout_.beams) * size_t(groups);
   // Four reads per cycle (slices t-1 .. t+2); writes: a burst's words and their
   // edge copies can land in one bank in one cycle.
   for (int q = 0; q < pipelines; ++q)
     banks_.push_back(std::make_unique<sim::Sram<uint16_t>>(clock, "slices.bank" + std::to_string(q), entries,
                                                            unsigned(voxel_bits), 4, kWritePorts));
+  for (int q = 0; q < pipelines; ++q) bank_ptr_[q] = banks_[size_t(q)].get();
 }
 
 uint64_t SliceMemory::storage_bits() const {
@@ -54,6 +54,7 @@ SliceLoader::SliceLoader(const sim::Clock& clock, const FrameSetup& frame, Voxel
     : clock_(clock), frame_(frame), memory_(memory), slices_(slices), nk_(frame.pdims[2]), order_(std::move(order)),
       sections_(std::move(sections)) {
   VPSIM_CHECK(int(order_.size()) == nk_ && !sections_.empty() && slices.slots() <= nk_);
+  entries_ = int(sections_.size()) * nk_;
   seq_of_.assign(size_t(nk_), -1);
   for (size_t n = 0; n < order_.size(); ++n) seq_of_[size_t(order_[n])] = int(n);
   // Bursts are aligned in object coordinates: object slice k shares bursts
@@ -76,10 +77,30 @@ SliceLoader::SliceLoader(const sim::Clock& clock, const FrameSetup& frame, Voxel
   issued_for_.assign(memory.mapper().bursts(), -1);
   queue_.reserve(memory.mapper().bursts());  // each burst once per section, unless too few slots
   for (int a = 0; a < 2; ++a) burst_step_[size_t(a)] = burst_extent(memory.mapper(), frame.perm[a]);
+  // Burst ids number the burst grid in raster order (voxel_mapper.h): one
+  // burst along i is a fixed step in id.
+  const auto& grid = memory.mapper().grid();
+  burst_stride_i_ = frame.perm[0] == 0 ? 1 : frame.perm[0] == 1 ? grid[0] : grid[0] * grid[1];
+  if (burst_step_[0] < memory.mapper().dims()[size_t(frame.perm[0])]) {
+    std::array<int, 3> p{0, 0, 0};
+    p[size_t(frame.perm[0])] = burst_step_[0];
+    VPSIM_CHECK_EQ(memory.mapper().burst_of(p[0], p[1], p[2]), memory.mapper().burst_of(0, 0, 0) + burst_stride_i_);
+  }
+  holder_.assign(size_t(nk_), Holder{});
+  const SliceMemory::Layout& m = slices.layout();
+  decode_ = {size_t(frame.perm[0]), size_t(frame.perm[1]), size_t(frame.perm[2]), frame.flip_k ? nk_ - 1 : 0,
+             frame.flip_k ? -1 : 1, unsigned(frame.pdims[0] - 2), unsigned(frame.pdims[1] - 2), unsigned(window_),
+             m.groups, m.lane_bits, slices.pipelines() - 1};
+  next_group_end_ = group_end(0);
+  // PendingWrite keeps bank addresses in 32 bits.
+  VPSIM_CHECK(uint64_t(slices.slots()) * uint64_t(m.beams) * uint64_t(m.groups) <= UINT32_MAX);
+  // A voxel has at most one copy per window column in each of three beams.
+  burst_writes_max_ = kBurstWords * size_t(window_) * 3;
+  pending_.resize(kWriteBuffer + burst_writes_max_);
 }
 
 bool SliceLoader::done() const {
-  return allocated_ == entries() && next_request_ == queue_.size() && pending_head_ == pending_.size();
+  return allocated_ == entries() && next_request_ == queue_.size() && pending_head_ == pending_end_;
 }
 
 // An entry gets a slot as soon as the entry that held it is no longer needed;
@@ -88,13 +109,15 @@ bool SliceLoader::done() const {
 void SliceLoader::allocate_next() {
   constexpr int kQueued = 1 << 30;
   const int slots = slices_.slots();
-  const auto group_end = [&](int n) { return n / nk_ * nk_ + group_end_[size_t(n % nk_)]; };
-  while (allocated_ < entries() && allocated_ - slots < released_ &&
-         (group_end(allocated_) - slots < released_ ||  // the whole group fits
+  while (allocated_ < entries_ && allocated_ - slots < released_ &&
+         (next_group_end_ - slots < released_ ||  // the whole group fits
           allocated_ <= released_ + 3)) {  // or the current plane needs it: take what fits (re-reads)
     const int n = allocated_++;
+    next_group_end_ = allocated_ < entries_ ? group_end(allocated_) : 0;
     const int t = order_[size_t(n % nk_)];
     const Section& sec = section_of(n);
+    holder_[size_t(t)] = {n, sec.col0, &written_[size_t(slot_of(n)) * slot_voxels_],
+                          slices_.layout().address(0, 0, slot_of(n))};
     uint8_t* seen = &written_[size_t(slot_of(n)) * slot_voxels_];
     std::fill(seen, seen + slot_voxels_, 0);
     const VoxelMapper& map = memory_.mapper();
@@ -105,15 +128,16 @@ void SliceLoader::allocate_next() {
     const int step_i = burst_step_[0];
     const int i_lo = std::max(0, sec.col0) / step_i * step_i;
     const int i_hi = std::min(frame_.pdims[0] - 1, sec.col0 + window_ - 1);
-    for (int j = 0; j < frame_.pdims[1]; j += burst_step_[1])
-      for (int i = i_lo; i <= i_hi; i += step_i) {
-        obj[size_t(frame_.perm[1])] = j;
-        obj[size_t(frame_.perm[0])] = i;
-        const uint32_t b = map.burst_of(obj[0], obj[1], obj[2]);
+    obj[size_t(frame_.perm[0])] = i_lo;
+    for (int j = 0; j < frame_.pdims[1]; j += burst_step_[1]) {
+      obj[size_t(frame_.perm[1])] = j;
+      uint32_t b = map.burst_of(obj[0], obj[1], obj[2]);
+      for (int i = i_lo; i <= i_hi; i += step_i, b += burst_stride_i_) {  // the next burst along i
         if (covers_until_[b] > n) continue;
         covers_until_[b] = kQueued;
         queue_.push_back({b, n / nk_});
       }
+    }
     progress_ = true;
   }
 }
@@ -122,10 +146,10 @@ void SliceLoader::issue() {
   // In order: a burst waits while its module's request FIFO is full.
   if (next_request_ == queue_.size()) return;
   const auto [b, section] = queue_[next_request_];
-  if (next_module_ < 0) next_module_ = int(memory_.mapper().location(b).module);  // once per burst
-  auto& fifo = memory_.request_fifo(unsigned(next_module_));
+  if (!next_fifo_) next_fifo_ = &memory_.request_fifo(memory_.mapper().location(b).module);  // once per burst
+  auto& fifo = *next_fifo_;
   if (!fifo.can_push()) return;
-  next_module_ = -1;
+  next_fifo_ = nullptr;
   fifo.push({uint64_t(b), b});
   if (issued_for_[b] == section)
     ++reread_;
@@ -138,79 +162,100 @@ void SliceLoader::issue() {
   progress_ = true;
 }
 
-void SliceLoader::store(int i, int j, int n, int slot, int col0, uint16_t v) {
+// The copies of edge voxel (i, j) of entry n, local column l, within the
+// window (columns -1 and Ni .., beams -1 and Nj), the voxel itself included.
+SliceLoader::PendingWrite* SliceLoader::store_edge(PendingWrite* out, int i, int j, int l, uint32_t n, int slot,
+                                                   uint16_t v) const {
   const int ni = frame_.pdims[0], nj = frame_.pdims[1];
-  // The voxel and its edge copies within the window: columns -1 and Ni ..
-  // (padding), beams -1 and Nj.
-  const int win_hi = col0 + window_ - 1;
-  const int i_lo = std::max(col0, i == 0 ? -1 : i), i_hi = std::min(win_hi, i == ni - 1 ? win_hi : i);
+  const SliceMemory::Layout m = slices_.layout();
+  const int d_lo = std::max(-l, i == 0 ? -1 : 0), d_hi = std::min(window_ - 1 - l, i == ni - 1 ? window_ : 0);
   const int j_lo = j == 0 ? -1 : j, j_hi = j == nj - 1 ? nj : j;
   for (int jj = j_lo; jj <= j_hi; ++jj)
-    for (int ii = i_lo; ii <= i_hi; ++ii) pending_.push_back({ii - col0, jj, n, slot, v});
-  peak_pending_ = std::max<uint64_t>(peak_pending_, pending_.size() - pending_head_);
+    for (int d = d_lo; d <= d_hi; ++d)
+      *out++ = {uint32_t(m.address(l + d, jj, slot)), n, v, uint8_t(m.bank(l + d))};
+  return out;
 }
 
 // Drains the write buffer in order, as far as each bank's write ports allow.
 void SliceLoader::write_back() {
-  unsigned used[kMaxBanks] = {};
-  while (pending_head_ < pending_.size()) {
-    const PendingWrite& w = pending_[pending_head_];
-    unsigned& n = used[slices_.bank_of(w.l)];
-    if (n == SliceMemory::kWritePorts) break;
-    ++n;
-    slices_.write(w.l, w.j, w.slot, w.v);
-    ++writes_;
-    if (--remaining_[size_t(w.n)] == 0) completed_at_[size_t(w.n)] = clock_.now;
-    ++pending_head_;
-    progress_ = true;
+  if (pending_head_ == pending_end_) return;
+  unsigned used[SliceMemory::kMaxBanks] = {};
+  const uint64_t now = clock_.now;
+  // Locals: the SRAM's stores would make the compiler reload members.
+  const PendingWrite* const first = &pending_[pending_head_];
+  const PendingWrite* const end = pending_.data() + pending_end_;
+  int* const remaining = remaining_.data();
+  uint64_t* const completed_at = completed_at_.data();
+  SliceMemory& slices = slices_;
+  const PendingWrite* w = first;
+  for (; w != end; ++w) {
+    if (used[w->bank]++ == SliceMemory::kWritePorts) break;
+    slices.write_at(w->bank, w->addr, w->v);
+    if (--remaining[w->entry] == 0) completed_at[w->entry] = now;
   }
-  if (pending_head_ == pending_.size()) {
-    pending_.clear();
-    pending_head_ = 0;
-  }
+  if (w == first) return;
+  writes_ += uint64_t(w - first);
+  progress_ = true;
+  pending_head_ += size_t(w - first);
+  if (pending_head_ == pending_end_) pending_head_ = pending_end_ = 0;
+}
+
+// Room for one burst's writes at the buffer's end: move the waiting ones to the
+// front when needed (fewer than kWriteBuffer wait whenever a burst is taken).
+void SliceLoader::make_room() {
+  if (pending_.size() - pending_end_ >= burst_writes_max_) return;
+  std::copy(pending_.begin() + ptrdiff_t(pending_head_), pending_.begin() + ptrdiff_t(pending_end_), pending_.begin());
+  pending_end_ -= pending_head_;
+  pending_head_ = 0;
+  VPSIM_CHECK(pending_.size() - pending_end_ >= burst_writes_max_);
 }
 
 void SliceLoader::accept(const BurstResponse& r) {
   const BurstVoxels bv = memory_.mapper().voxels_of(r.burst);
+  make_room();
+  PendingWrite* out = &pending_[pending_end_];
+  // Locals: the stores below would make the compiler reload members.
+  const Decode d = decode_;
   const int lo = allocated_ - slices_.slots();  // entries [lo, allocated_) hold slots
-  int last_t = -1, n = 0, col0 = 0, slot = 0;  // a burst spans at most a few slices: look each up once
-  size_t slot_base = 0;
-  for (unsigned w = 0; w < kBurstWords; ++w) {
-    if (!((bv.valid >> w) & 1u)) continue;
-    const std::array<int, 3> obj{bv.at[w].x, bv.at[w].y, bv.at[w].z};
-    const int i = obj[size_t(frame_.perm[0])], j = obj[size_t(frame_.perm[1])], k = obj[size_t(frame_.perm[2])];
-    const int t = frame_.flip_k ? nk_ - 1 - k : k;
+  int last_t = -1;  // a burst spans at most a few slices: look each up once
+  Holder h;
+  bool has_slot = false;
+  for (unsigned valid = bv.valid; valid != 0; valid &= valid - 1) {
+    const unsigned w = unsigned(std::countr_zero(valid));
+    const int obj[3] = {bv.at[w].x, bv.at[w].y, bv.at[w].z};
+    const int i = obj[d.pi], j = obj[d.pj], t = d.t_of_k0 + d.t_per_k * obj[d.pk];
     if (t != last_t) {
-      // The one entry of slice t holding a slot, if any (slots <= Nk).
+      // The one entry of slice t holding a slot, if any: its latest (slots <= Nk).
       last_t = t;
-      n = seq_of_[size_t(t)];
-      if (n < lo) n += (lo - n + nk_ - 1) / nk_ * nk_;
-      if (n < allocated_) {
-        col0 = section_of(n).col0;
-        slot = slot_of(n);
-        slot_base = size_t(slot) * slot_voxels_;
-      }
+      h = holder_[size_t(t)];
+      has_slot = h.entry >= lo;
     }
-    if (n >= allocated_) continue;  // no slot: read again later
-    const int l = i - col0;
-    if (l < 0 || l >= window_) continue;  // another section's column
-    uint8_t& seen = written_[slot_base + size_t(j) * size_t(window_) + size_t(l)];
+    if (!has_slot) continue;  // read again later
+    const int l = i - h.col0;
+    if (unsigned(l) >= d.window) continue;  // another section's column
+    uint8_t& seen = h.written[size_t(j) * d.window + unsigned(l)];
     if (seen) continue;
     seen = 1;
-    store(i, j, n, slot, col0, r.words[w]);
+    if (unsigned(i - 1) < d.ni_inner && unsigned(j - 1) < d.nj_inner) [[likely]]  // no edge copies
+      *out++ = {uint32_t(h.base + size_t(j * d.groups + (l >> d.lane_bits))), uint32_t(h.entry), r.words[w],
+                uint8_t(l & d.lane_mask)};
+    else
+      out = store_edge(out, i, j, l, uint32_t(h.entry), slot_of(h.entry), r.words[w]);
   }
+  pending_end_ = size_t(out - pending_.data());
+  peak_pending_ = std::max<uint64_t>(peak_pending_, pending_end_ - pending_head_);
 }
 
 void SliceLoader::tick() {
-  write_back();
+  if (pending_head_ != pending_end_) write_back();
   // A response is taken only while the write buffer has room for its voxels.
   auto& responses = memory_.response_fifo();
-  for (int k = 0; k < 2 && responses.can_pop() && pending_.size() - pending_head_ < kWriteBuffer; ++k) {
+  for (int k = 0; k < 2 && responses.can_pop() && pending_end_ - pending_head_ < kWriteBuffer; ++k) {
     accept(responses.pop());
     progress_ = true;
   }
-  allocate_next();
-  issue();
+  if (allocated_ < entries_ && allocated_ - slices_.slots() < released_) allocate_next();  // its first test
+  if (next_request_ != queue_.size()) issue();
 }
 
 void SliceLoader::register_stats(sim::Registry& registry) {
