@@ -31,8 +31,9 @@ VoxelMemory::VoxelMemory(const sim::Clock& clock, const SdramConfig& config, con
     throw ConfigError("memory.word_bits", "a " + std::to_string(volume.bits) + "-bit volume does not fit " +
                                               std::to_string(config_.word_bits) + "-bit voxel words");
   VPSIM_CHECK_EQ(volume.voxels.size(), volume.voxel_count());
-  mem_ratio_ = config_.mem_ratio();
   pipe_ratio_ = config_.pipe_ratio();
+  mem_whole_ = config_.mem_ratio() / pipe_ratio_;
+  mem_rem_ = config_.mem_ratio() % pipe_ratio_;
   beats_ = config_.beat_cycles();
   read_gap_ = std::max(config_.t_ccd, beats_);    // READ to READ: tCCD, and the data bus
   read_to_done_ = config_.t_cl + beats_ - 1;      // READ to the cycle of the last beat
@@ -62,20 +63,29 @@ void VoxelMemory::tick() {
   const bool stalled = stall_ && stall_->stall();
   if (config_.ideal) return tick_ideal(stalled);
 
-  // The memory cycles that fall into this pipeline cycle.
-  acc_ += mem_ratio_;
-  uint64_t cycles = 0;
-  while (acc_ >= pipe_ratio_) acc_ -= pipe_ratio_, ++cycles;
-  // Per module: take at most one request into the queue, then run those cycles.
+  // The memory cycles [mem_now_, end) that fall into this pipeline cycle: the whole
+  // part of the ratio, plus one whenever the remainders add up to a pipeline cycle.
+  acc_ += mem_rem_;
+  uint64_t end = mem_now_ + mem_whole_;
+  if (acc_ >= pipe_ratio_) acc_ -= pipe_ratio_, ++end;
+  // Per module: take at most one request into the queue, then run its cycles from
+  // its wake-up on (a sleeping module issues nothing before `wake`).
+  uint64_t due = kNever;  // the earliest last beat of a module's oldest read
   for (unsigned m = 0; m < modules_.size(); ++m) {
     Module& mod = modules_[m];
     if (mod.q_count < config_.queue_depth && mod.requests->can_pop()) accept(m);
-    for (uint64_t i = 0; i < cycles; ++i) module_cycle(mod, mem_now_ + i);
+    for (uint64_t t = std::max(mod.wake, mem_now_); t < end; t = std::max(t + 1, mod.wake)) module_cycle(mod, t);
+    if (mod.r_count) due = std::min(due, mod.ret[mod.r_head].done);
   }
-  mem_now_ += cycles;
+  mem_now_ = end;
 
-  // Bursts whose last beat has arrived go to the response FIFO.
-  if (!stalled) deliver();
+  // Bursts whose last beat has arrived go to the response FIFO; the module that
+  // delivers first turns every unstalled cycle, whether or not one is ready.
+  if (!stalled) {
+    const unsigned first = rr_;
+    rr_ = rr_ + 1 == modules_.size() ? 0 : rr_ + 1;
+    if (due < mem_now_) deliver(first);
+  }
   for (Module& mod : modules_) mod.n.busy += (mod.q_count | mod.r_count) != 0;
 }
 
@@ -93,7 +103,30 @@ void VoxelMemory::accept(unsigned m) {
                         " at cycle " + std::to_string(clock_->now));
   mod.queue[(mod.q_head + mod.q_count++) % kQueueSlots] =
       Pending{r.tag, clock_->now, r.burst, l.row, l.bank, false};
-  mod.wake = 0;
+  mod.wake = std::min(mod.wake, first_chance(mod));
+}
+
+// The earliest memory cycle in which the request just queued (the youngest) could
+// issue a command, for accept(): what the module waits on for the older ones is
+// already in its wake. A bank an older request needs is theirs first (their READ
+// wakes the module); an open row for it waits for it to be the oldest. A READ that
+// lacks a return slot waits for deliver(). Never later than the next refresh.
+uint64_t VoxelMemory::first_chance(const Module& mod) const {
+  const unsigned last = mod.q_count - 1;
+  const Pending& p = mod.queue[(mod.q_head + last) % kQueueSlots];
+  uint64_t t = kNever;
+  bool claimed = false;
+  for (unsigned i = 0; i < last; ++i) claimed |= mod.queue[(mod.q_head + i) % kQueueSlots].bank == p.bank;
+  const Bank& b = mod.banks[p.bank];
+  if (claimed)
+    ;
+  else if (b.open_row == p.row)
+    t = last == 0 && mod.r_count < config_.return_depth ? std::max(b.read_ok, mod.read_any_ok) : kNever;
+  else if (b.open_row >= 0)
+    t = b.pre_ok;
+  else
+    t = std::max(b.act_ok, mod.act_any_ok);
+  return std::min(t, mod.next_refresh);
 }
 
 // PRECHARGE: the bank closes; it may activate again tRP later. One command
@@ -108,10 +141,9 @@ void VoxelMemory::precharge(Module& mod, Bank& b, uint64_t now) {
 // One memory cycle of one module: at most one command. Priority: refresh when due;
 // else the oldest request's READ; else a PRECHARGE or ACTIVATE for the oldest request
 // of each bank, oldest first. Whatever cannot issue yet tells when it could, so the
-// module sleeps (one compare per cycle) until then or until a request or a free
-// return slot arrives.
+// module sleeps until then or until a request or a free return slot arrives (tick()
+// calls this only for now >= wake).
 void VoxelMemory::module_cycle(Module& mod, uint64_t now) {
-  if (now < mod.wake) return;
   while (now >= mod.next_refresh) {
     ++mod.refresh_due;
     mod.next_refresh += config_.t_refi;
@@ -214,19 +246,20 @@ void VoxelMemory::respond(Module& mod, uint64_t tag, uint32_t burst, uint64_t ac
   ++mod.n.bursts;
 }
 
-// Modules take turns being first, so a nearly full response FIFO starves none of them.
-void VoxelMemory::deliver() {
+// Modules take turns being first (`first`), so a nearly full response FIFO starves
+// none of them.
+void VoxelMemory::deliver(unsigned first) {
   const unsigned count = unsigned(modules_.size());
-  unsigned m = rr_;
-  rr_ = rr_ + 1 == count ? 0 : rr_ + 1;
+  unsigned m = first;
   for (unsigned i = 0; i < count; ++i, m = m + 1 == count ? 0 : m + 1) {
     Module& mod = modules_[m];
     while (mod.r_count && mod.ret[mod.r_head].done < mem_now_ && response_.can_push()) {
       const InFlight& f = mod.ret[mod.r_head];
       respond(mod, f.tag, f.burst, f.accepted);
       if (++mod.r_head == config_.return_depth) mod.r_head = 0;
-      --mod.r_count;
-      mod.wake = 0;  // a return slot is free: a READ may issue
+      // The oldest request's READ waits only when every return slot is taken (its
+      // module_cycle() leaves it out of the wake-up): now one is free.
+      if (mod.r_count-- == config_.return_depth) mod.wake = 0;
     }
   }
 }

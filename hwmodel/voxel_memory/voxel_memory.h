@@ -137,7 +137,8 @@ class VoxelMemory {
   void module_cycle(Module& mod, uint64_t now);
   void refresh_step(Module& mod, uint64_t now);
   void precharge(Module& mod, Bank& b, uint64_t now);
-  void deliver();
+  uint64_t first_chance(const Module& mod) const;
+  void deliver(unsigned first);
   void tick_ideal(bool stalled);
   void respond(Module& mod, uint64_t tag, uint32_t burst, uint64_t accepted);
 
@@ -155,7 +156,8 @@ class VoxelMemory {
   std::optional<sim::StallInjector> stall_;
 
   // Cached config, in the units the hot path uses.
-  uint64_t mem_ratio_, pipe_ratio_, acc_ = 0, mem_now_ = 0;
+  // mem_ratio memory cycles per pipe_ratio pipeline cycles = mem_whole + mem_rem / pipe_ratio.
+  uint64_t pipe_ratio_, mem_whole_, mem_rem_, acc_ = 0, mem_now_ = 0;
   uint32_t beats_, read_gap_, read_to_done_;
   unsigned rr_ = 0;  // module that delivers first next cycle
   uint64_t latency_sum_ = 0, latency_max_ = 0;
