@@ -49,6 +49,10 @@ VoxelMapper::VoxelMapper(const SdramConfig& c, std::array<int, 3> dims)
   row_div_ = FastDiv(bursts_per_row_);
   gx_div_ = FastDiv(grid_[0]);
   gy_div_ = FastDiv(grid_[1]);
+  for (uint32_t w = 0; w < kBurstWords; ++w)
+    offset_[w] = layout_ == VoxelLayout::Linear ? VoxelCoord{int(w), 0, 0}
+                                                : VoxelCoord{int(w & 1), int(w >> 1 & 1), int(w >> 2)};
+  for (int i = 0; i < 3; ++i) full_[i] = uint32_t(dims[i]) >> shift_[i];
 }
 
 BurstLocation VoxelMapper::location(uint32_t b) const {
@@ -76,20 +80,11 @@ BurstLocation VoxelMapper::location(uint32_t b) const {
   return {module, bank, row, (n - row * bursts_per_row_) * burst_length_};
 }
 
-BurstVoxels VoxelMapper::voxels_of(uint32_t b) const {
-  const uint32_t yz = gx_div_.div(b), gx = b - yz * grid_[0];
-  const uint32_t gz = gy_div_.div(yz), gy = yz - gz * grid_[1];
-  BurstVoxels v{};
-  for (uint32_t w = 0; w < kBurstWords; ++w) {
-    VoxelCoord c;
-    if (layout_ == VoxelLayout::Linear)
-      c = {int(gx * kBurstWords + w), int(gy), int(gz)};
-    else
-      c = {int(2 * gx + (w & 1)), int(2 * gy + (w >> 1 & 1)), int(2 * gz + (w >> 2))};
-    v.at[w] = c;
-    if (c.x < dims_[0] && c.y < dims_[1] && c.z < dims_[2]) v.valid |= uint8_t(1u << w);
-  }
-  return v;
+uint8_t VoxelMapper::edge_valid(const BurstVoxels& v) const {
+  uint8_t valid = 0;
+  for (unsigned w = 0; w < kBurstWords; ++w)
+    if (v.at[w].x < dims_[0] && v.at[w].y < dims_[1] && v.at[w].z < dims_[2]) valid |= uint8_t(1u << w);
+  return valid;
 }
 
 }  // namespace vpsim::hw

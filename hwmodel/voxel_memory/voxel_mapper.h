@@ -75,7 +75,16 @@ class VoxelMapper {
     if (layout_ == VoxelLayout::Linear) return uint32_t(x) & (kBurstWords - 1);
     return uint32_t(x & 1) | uint32_t(y & 1) << 1 | uint32_t(z & 1) << 2;
   }
-  BurstVoxels voxels_of(uint32_t burst) const;
+  // The burst's first voxel plus a fixed offset per word (once per response).
+  BurstVoxels voxels_of(uint32_t burst) const {
+    const uint32_t yz = gx_div_.div(burst), gx = burst - yz * grid_[0];
+    const uint32_t gz = gy_div_.div(yz), gy = yz - gz * grid_[1];
+    const int x0 = int(gx << shift_[0]), y0 = int(gy << shift_[1]), z0 = int(gz << shift_[2]);
+    BurstVoxels v;
+    for (unsigned w = 0; w < kBurstWords; ++w) v.at[w] = {x0 + offset_[w].x, y0 + offset_[w].y, z0 + offset_[w].z};
+    v.valid = gx < full_[0] && gy < full_[1] && gz < full_[2] ? uint8_t(0xff) : edge_valid(v);
+    return v;
+  }
   BurstLocation location(uint32_t burst) const;
   VoxelAddress address_of(int x, int y, int z) const {
     return {location(burst_of(x, y, z)), word_of(x, y, z)};
@@ -89,12 +98,16 @@ class VoxelMapper {
   uint32_t rows_used() const { return rows_used_; }  // rows per bank that hold voxels
 
  private:
+  uint8_t edge_valid(const BurstVoxels& v) const;  // the valid bits of a burst at the volume's edge
+
   VoxelLayout layout_;
   std::array<int, 3> dims_;
   std::array<uint32_t, 3> shift_;  // log2 of the voxels per burst along x, y, z
   std::array<uint32_t, 3> grid_;  // bursts along x, y, z
   uint32_t bursts_;
   uint32_t banks_, burst_length_, bursts_per_row_, rows_used_;
+  std::array<VoxelCoord, kBurstWords> offset_;  // word w's voxel relative to the burst's first
+  std::array<uint32_t, 3> full_;  // bursts along x, y, z that lie wholly inside the volume
   uint32_t bank_stride_;  // skewed: bank-local index stride of one step in y (= ceil(ceil(gx/M)/banks))
   FastDiv modules_div_, banks_div_, row_div_, gx_div_, gy_div_;
 };

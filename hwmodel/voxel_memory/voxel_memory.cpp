@@ -49,12 +49,20 @@ VoxelMemory::VoxelMemory(const sim::Clock& clock, const SdramConfig& config, con
   }
   // Load the volume the way the host would: every burst written (padding reads 0).
   storage_.assign(size_t(mapper_.bursts()) * kBurstWords, 0);
-  for (uint32_t b = 0; b < mapper_.bursts(); ++b) {
-    const BurstVoxels v = mapper_.voxels_of(b);
-    uint16_t* words = &storage_[size_t(b) * kBurstWords];
-    for (unsigned w = 0; w < kBurstWords; ++w)
-      if (v.valid >> w & 1) words[w] = volume.at(v.at[w].x, v.at[w].y, v.at[w].z);
-  }
+  store(volume);
+}
+
+// Row by row of the volume: along x the burst id grows by one every 8 (linear) or 2
+// (mini-blocks) voxels, and the word within the burst cycles through x's low bits.
+void VoxelMemory::store(const Volume& volume) {
+  const unsigned shift = config_.layout == VoxelLayout::Linear ? 3 : 1, mask = (1u << shift) - 1;
+  const int nx = volume.dims[0];
+  for (int z = 0; z < volume.dims[2]; ++z)
+    for (int y = 0; y < volume.dims[1]; ++y) {
+      const uint16_t* src = &volume.voxels[volume.index(0, y, z)];
+      uint16_t* dst = &storage_[size_t(mapper_.burst_of(0, y, z)) * kBurstWords + mapper_.word_of(0, y, z)];
+      for (int x = 0; x < nx; ++x) dst[(unsigned(x) >> shift) * kBurstWords + (unsigned(x) & mask)] = src[x];
+    }
 }
 
 // ------------------------------------------------------------------ the cycle

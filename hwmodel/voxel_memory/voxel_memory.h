@@ -133,6 +133,7 @@ class VoxelMemory {
     Counters n;
   };
 
+  void store(const Volume& volume);
   void accept(unsigned m);
   void module_cycle(Module& mod, uint64_t now);
   void refresh_step(Module& mod, uint64_t now);
