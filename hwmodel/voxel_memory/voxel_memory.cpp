@@ -55,13 +55,19 @@ VoxelMemory::VoxelMemory(const sim::Clock& clock, const SdramConfig& config, con
 // Row by row of the volume: along x the burst id grows by one every 8 (linear) or 2
 // (mini-blocks) voxels, and the word within the burst cycles through x's low bits.
 void VoxelMemory::store(const Volume& volume) {
-  const unsigned shift = config_.layout == VoxelLayout::Linear ? 3 : 1, mask = (1u << shift) - 1;
-  const int nx = volume.dims[0];
+  const bool linear = config_.layout == VoxelLayout::Linear;
+  const size_t nx = size_t(volume.dims[0]);
   for (int z = 0; z < volume.dims[2]; ++z)
     for (int y = 0; y < volume.dims[1]; ++y) {
       const uint16_t* src = &volume.voxels[volume.index(0, y, z)];
       uint16_t* dst = &storage_[size_t(mapper_.burst_of(0, y, z)) * kBurstWords + mapper_.word_of(0, y, z)];
-      for (int x = 0; x < nx; ++x) dst[(unsigned(x) >> shift) * kBurstWords + (unsigned(x) & mask)] = src[x];
+      if (linear) {  // the row's bursts are consecutive: one copy
+        std::memcpy(dst, src, nx * sizeof *src);
+        continue;
+      }
+      size_t x = 0;  // mini-blocks: voxel pairs along x, one burst apart
+      for (; x + 1 < nx; x += 2) std::memcpy(dst + x / 2 * kBurstWords, src + x, 2 * sizeof *src);
+      if (x < nx) dst[x / 2 * kBurstWords] = src[x];
     }
 }
 
@@ -77,13 +83,17 @@ void VoxelMemory::tick() {
   uint64_t end = mem_now_ + mem_whole_;
   if (acc_ >= pipe_ratio_) acc_ -= pipe_ratio_, ++end;
   // Per module: take at most one request into the queue, then run its cycles from
-  // its wake-up on (a sleeping module issues nothing before `wake`).
+  // its wake-up on (a sleeping module issues nothing before `wake`). Busy counts the
+  // state after delivery: deliver() takes back the cycles of modules it empties.
   uint64_t due = kNever;  // the earliest last beat of a module's oldest read
-  for (unsigned m = 0; m < modules_.size(); ++m) {
-    Module& mod = modules_[m];
+  Module* const mods = modules_.data();
+  const unsigned count = unsigned(modules_.size());
+  for (unsigned m = 0; m < count; ++m) {
+    Module& mod = mods[m];
     if (mod.q_count < config_.queue_depth && mod.requests->can_pop()) accept(m);
     for (uint64_t t = std::max(mod.wake, mem_now_); t < end; t = std::max(t + 1, mod.wake)) module_cycle(mod, t);
-    if (mod.r_count) due = std::min(due, mod.ret[mod.r_head].done);
+    due = std::min(due, mod.next_done);
+    mod.n.busy += (mod.q_count | mod.r_count) != 0;
   }
   mem_now_ = end;
 
@@ -91,10 +101,9 @@ void VoxelMemory::tick() {
   // delivers first turns every unstalled cycle, whether or not one is ready.
   if (!stalled) {
     const unsigned first = rr_;
-    rr_ = rr_ + 1 == modules_.size() ? 0 : rr_ + 1;
+    rr_ = rr_ + 1 == count ? 0 : rr_ + 1;
     if (due < mem_now_) deliver(first);
   }
-  for (Module& mod : modules_) mod.n.busy += (mod.q_count | mod.r_count) != 0;
 }
 
 void VoxelMemory::accept(unsigned m) {
@@ -111,6 +120,7 @@ void VoxelMemory::accept(unsigned m) {
                         " at cycle " + std::to_string(clock_->now));
   mod.queue[(mod.q_head + mod.q_count++) % kQueueSlots] =
       Pending{r.tag, clock_->now, r.burst, l.row, l.bank, false};
+  ++mod.banks[l.bank].queued;
   mod.wake = std::min(mod.wake, first_chance(mod));
 }
 
@@ -122,11 +132,9 @@ void VoxelMemory::accept(unsigned m) {
 uint64_t VoxelMemory::first_chance(const Module& mod) const {
   const unsigned last = mod.q_count - 1;
   const Pending& p = mod.queue[(mod.q_head + last) % kQueueSlots];
-  uint64_t t = kNever;
-  bool claimed = false;
-  for (unsigned i = 0; i < last; ++i) claimed |= mod.queue[(mod.q_head + i) % kQueueSlots].bank == p.bank;
   const Bank& b = mod.banks[p.bank];
-  if (claimed)
+  uint64_t t = kNever;
+  if (b.queued > 1)  // an older request needs this bank
     ;
   else if (b.open_row == p.row)
     t = last == 0 && mod.r_count < config_.return_depth ? std::max(b.read_ok, mod.read_any_ok) : kNever;
@@ -174,8 +182,10 @@ void VoxelMemory::module_cycle(Module& mod, uint64_t now) {
       unsigned r = mod.r_head + mod.r_count++;
       if (r >= config_.return_depth) r -= config_.return_depth;
       mod.ret[r] = InFlight{head.tag, head.accepted, now + read_to_done_, head.burst};
+      if (mod.r_count == 1) mod.next_done = now + read_to_done_;
       // The data are wanted tCL + burst cycles from now: fetch the host's copy meanwhile.
       __builtin_prefetch(&storage_[size_t(head.burst) * kBurstWords]);
+      --hb.queued;
       mod.q_head = (mod.q_head + 1) % kQueueSlots;
       --mod.q_count;
       mod.wake = now + 1;
@@ -261,13 +271,15 @@ void VoxelMemory::deliver(unsigned first) {
   unsigned m = first;
   for (unsigned i = 0; i < count; ++i, m = m + 1 == count ? 0 : m + 1) {
     Module& mod = modules_[m];
-    while (mod.r_count && mod.ret[mod.r_head].done < mem_now_ && response_.can_push()) {
+    while (mod.next_done < mem_now_ && response_.can_push()) {
       const InFlight& f = mod.ret[mod.r_head];
       respond(mod, f.tag, f.burst, f.accepted);
       if (++mod.r_head == config_.return_depth) mod.r_head = 0;
+      mod.next_done = mod.r_count > 1 ? mod.ret[mod.r_head].done : kNever;
       // The oldest request's READ waits only when every return slot is taken (its
       // module_cycle() leaves it out of the wake-up): now one is free.
       if (mod.r_count-- == config_.return_depth) mod.wake = 0;
+      mod.n.busy -= (mod.q_count | mod.r_count) == 0;  // idle at the end of this cycle after all
     }
   }
 }
@@ -284,6 +296,7 @@ void VoxelMemory::tick_ideal(bool stalled) {
     accept(m);
     const Pending& p = mod.queue[mod.q_head];
     mod.q_count = 0;
+    --mod.banks[p.bank].queued;
     respond(mod, p.tag, p.burst, p.accepted);
     ++mod.n.busy;
   }

@@ -108,6 +108,7 @@ class VoxelMemory {
     uint64_t act_ok = 0;    // earliest ACTIVATE (tRP after PRE, tRC after ACT, tRFC after REF)
     uint64_t pre_ok = 0;    // earliest PRECHARGE (tRAS after ACT, a burst after READ)
     uint64_t read_ok = 0;   // earliest READ (tRCD after ACT)
+    unsigned queued = 0;    // requests in the controller's queue for this bank
   };
   struct Pending {  // accepted, READ not yet issued
     uint64_t tag, accepted;  // accepted: pipeline cycle
@@ -125,6 +126,7 @@ class VoxelMemory {
     unsigned q_head = 0, q_count = 0;
     std::vector<InFlight> ret;  // return_depth slots, a ring
     unsigned r_head = 0, r_count = 0;
+    uint64_t next_done = kNever;  // ret[r_head].done, or never with nothing in flight
     uint64_t act_any_ok = 0;   // tRRD
     uint64_t read_any_ok = 0;  // tCCD and the data bus
     uint64_t next_refresh = kNever;
