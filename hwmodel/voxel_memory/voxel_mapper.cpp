@@ -9,6 +9,12 @@ namespace vpsim::hw {
 
 namespace {
 uint64_t ceil_div(uint64_t a, uint64_t b) { return (a + b - 1) / b; }
+// (a + b + c) mod m for a, b, c < m.
+uint32_t sum_mod(uint32_t s, uint32_t m) {
+  if (s >= m) s -= m;
+  if (s >= m) s -= m;
+  return s;
+}
 }  // namespace
 
 VoxelMapper::VoxelMapper(const SdramConfig& c, std::array<int, 3> dims)
@@ -53,6 +59,18 @@ VoxelMapper::VoxelMapper(const SdramConfig& c, std::array<int, 3> dims)
     offset_[w] = layout_ == VoxelLayout::Linear ? VoxelCoord{int(w), 0, 0}
                                                 : VoxelCoord{int(w & 1), int(w >> 1 & 1), int(w >> 2)};
   for (int i = 0; i < 3; ++i) full_[i] = uint32_t(dims[i]) >> shift_[i];
+  // The skew's module and bank are sums over the axes and the bank-local index is
+  // one too, so three small tables replace the per-request divisions.
+  if (layout_ == VoxelLayout::Skewed && uint64_t(grid_[0]) + grid_[1] + grid_[2] <= (1u << 20)) {
+    const uint32_t stride[3] = {0, bank_stride_, bank_stride_ * grid_[1]};
+    for (int i = 0; i < 3; ++i) {
+      skew_[size_t(i)].resize(grid_[size_t(i)]);
+      for (uint32_t g = 0; g < grid_[size_t(i)]; ++g) {
+        const uint32_t q = modules_div_.div(g);  // x: qx; y, z: the axis' share of the bank skew
+        skew_[size_t(i)][g] = {modules_div_.mod(g), banks_div_.mod(q), i == 0 ? banks_div_.div(q) : stride[i] * g};
+      }
+    }
+  }
 }
 
 BurstLocation VoxelMapper::location(uint32_t b) const {
@@ -60,6 +78,12 @@ BurstLocation VoxelMapper::location(uint32_t b) const {
   if (layout_ == VoxelLayout::Skewed) {
     const uint32_t yz = gx_div_.div(b), gx = b - yz * grid_[0];
     const uint32_t gz = gy_div_.div(yz), gy = yz - gz * grid_[1];
+    if (!skew_[0].empty()) {  // the tables below, summed
+      const SkewPart &px = skew_[0][gx], &py = skew_[1][gy], &pz = skew_[2][gz];
+      const uint32_t nb = px.n + py.n + pz.n, row = row_div_.div(nb);
+      return {sum_mod(px.module + py.module + pz.module, modules_div_.divisor()),
+              sum_mod(px.bank + py.bank + pz.bank, banks_), row, (nb - row * bursts_per_row_) * burst_length_};
+    }
     // Module: the VP500 skew. Stepping one block along any axis moves to the next module.
     module = modules_div_.mod(gx + gy + gz);
     // Within module m, block (gx, gy, gz) is the qx-th of its x-row (one in M along x

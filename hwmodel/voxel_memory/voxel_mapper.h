@@ -12,6 +12,7 @@
 
 #include <array>
 #include <cstdint>
+#include <vector>
 
 #include "hwmodel/voxel_memory/sdram_config.h"
 
@@ -110,6 +111,13 @@ class VoxelMapper {
   std::array<uint32_t, 3> full_;  // bursts along x, y, z that lie wholly inside the volume
   uint32_t bank_stride_;  // skewed: bank-local index stride of one step in y (= ceil(ceil(gx/M)/banks))
   FastDiv modules_div_, banks_div_, row_div_, gx_div_, gy_div_;
+  // Skewed: each axis' share of the module, the bank (each below M and B, summed
+  // mod M and mod B) and the bank-local index (summed), by block coordinate; empty
+  // for the other layouts and for grids too long to tabulate.
+  struct SkewPart {
+    uint32_t module, bank, n;
+  };
+  std::array<std::vector<SkewPart>, 3> skew_;
 };
 
 }  // namespace vpsim::hw
