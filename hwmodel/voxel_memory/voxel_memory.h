@@ -108,6 +108,7 @@ class VoxelMemory {
     uint64_t act_ok = 0;    // earliest ACTIVATE (tRP after PRE, tRC after ACT, tRFC after REF)
     uint64_t pre_ok = 0;    // earliest PRECHARGE (tRAS after ACT, a burst after READ)
     uint64_t read_ok = 0;   // earliest READ (tRCD after ACT)
+    unsigned queued = 0;    // requests in the controller's queue for this bank
   };
   struct Pending {  // accepted, READ not yet issued
     uint64_t tag, accepted;  // accepted: pipeline cycle
@@ -125,6 +126,7 @@ class VoxelMemory {
     unsigned q_head = 0, q_count = 0;
     std::vector<InFlight> ret;  // return_depth slots, a ring
     unsigned r_head = 0, r_count = 0;
+    uint64_t next_done = kNever;  // ret[r_head].done, or never with nothing in flight
     uint64_t act_any_ok = 0;   // tRRD
     uint64_t read_any_ok = 0;  // tCCD and the data bus
     uint64_t next_refresh = kNever;
@@ -133,11 +135,13 @@ class VoxelMemory {
     Counters n;
   };
 
+  void store(const Volume& volume);
   void accept(unsigned m);
   void module_cycle(Module& mod, uint64_t now);
   void refresh_step(Module& mod, uint64_t now);
   void precharge(Module& mod, Bank& b, uint64_t now);
-  void deliver();
+  uint64_t first_chance(const Module& mod) const;
+  void deliver(unsigned first);
   void tick_ideal(bool stalled);
   void respond(Module& mod, uint64_t tag, uint32_t burst, uint64_t accepted);
 
@@ -155,7 +159,8 @@ class VoxelMemory {
   std::optional<sim::StallInjector> stall_;
 
   // Cached config, in the units the hot path uses.
-  uint64_t mem_ratio_, pipe_ratio_, acc_ = 0, mem_now_ = 0;
+  // mem_ratio memory cycles per pipe_ratio pipeline cycles = mem_whole + mem_rem / pipe_ratio.
+  uint64_t pipe_ratio_, mem_whole_, mem_rem_, acc_ = 0, mem_now_ = 0;
   uint32_t beats_, read_gap_, read_to_done_;
   unsigned rr_ = 0;  // module that delivers first next cycle
   uint64_t latency_sum_ = 0, latency_max_ = 0;
