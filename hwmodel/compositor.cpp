@@ -1,6 +1,8 @@
 #include "hwmodel/compositor.h"
 
 #include <algorithm>
+#include <bit>
+#include <limits>
 
 #include "golden/errors.h"
 #include "hwmodel/config_error.h"
@@ -14,6 +16,9 @@ template <int P>
 Compositor<P>::Compositor(const sim::Clock& clock, const FrameSetup& frame, const std::vector<Section>& sections,
                           const std::vector<int>& planes, const CompositorConfig& config)
     : clock_(clock), frame_(frame), sections_(sections), last_plane_(planes.back()), config_(config),
+      kind_(!ops::alpha_mode(frame.mode)                          ? Kind::Value
+            : frame.order == ClassifyOrder::Preintegrated ? Kind::Preintegrated
+                                                          : Kind::Alpha),
       states_(clock, "compositor.ray_states",
               [&] {  // Cw x Ch entries; sets cw_ and ch_, declared (and initialised) before states_
                 int widest = 1;
@@ -77,8 +82,9 @@ void Compositor<P>::plan_transition(const Window& from, const Window* to, bool l
     next_op_ = 0;
   }
   const auto queue = [&](Move m, int u, int v) {
-    ops_.push_back({m, u, v});
-    ++pending_[slot(u, v)];
+    const size_t s = slot(u, v);
+    ops_.push_back({m, u, v, uint32_t(s)});
+    ++pending_[s];
   };
   const auto leave = [&](int u, int v, bool onward) { queue(onward ? Move::Spill : Move::Finish, u, v); };
   // Row by row, so a beam's returning ray is queued right after the rays
@@ -100,21 +106,16 @@ void Compositor<P>::plan_transition(const Window& from, const Window* to, bool l
   }
 }
 
+// Called only with moves queued (tick keeps the idle cycles out).
 template <int P>
 void Compositor<P>::move(int budget) {
-  if (next_op_ == ops_.size()) {
-    port_bits_ = 0;
-    return;
-  }
   port_bits_ = std::min<int64_t>(port_bits_ + config_.section_memory_bits, kStateBits + config_.section_memory_bits);
   for (int n = 0; n < budget && next_op_ < ops_.size(); ++n) {
     const Op& op = ops_[next_op_];
-    const size_t s = slot(op.u, op.v);
+    if (op.move != Move::Finish && port_bits_ < kStateBits) break;  // the section memory's port is busy
+    const size_t s = op.slot;
     if (written_at_[s] == clock_.now) break;  // written this cycle: its value lands next cycle
-    if (op.move != Move::Finish) {
-      if (port_bits_ < kStateBits) break;  // the section memory's port is busy
-      port_bits_ -= kStateBits;
-    }
+    if (op.move != Move::Finish) port_bits_ -= kStateBits;
     const uint64_t t = tag(op.u, op.v);
     VPSIM_CHECK(tags_[s] == 0 || tags_[s] == t);
     if (op.move == Move::Fill) {
@@ -152,32 +153,36 @@ void Compositor<P>::move(int budget) {
   }
 }
 
-// The entries of the group's lanes: one row, consecutive columns (mod Cw).
+// The plane's window and where its lanes go; the rays leaving the previous
+// plane's window are queued for the mover.
 template <int P>
-void Compositor<P>::lane_slots(const ShadedGroup<P>& g, std::array<size_t, P>& s) {
-  const PlaneGeometry& pg = registers_.of(frame_, g.pos.plane);
-  const int u = sections_[size_t(g.pos.section)].col0 + g.pos.g * P - pg.shift_i, v = g.pos.j - pg.shift_j;
-  int a0 = u % cw_, b = v % ch_;
-  if (a0 < 0) a0 += cw_;
-  if (b < 0) b += ch_;
-  const size_t row = size_t(b) * size_t(cw_);
-  size_t a = size_t(a0);
-  for (int q = 0; q < P; ++q) {
-    s[size_t(q)] = row + a;
-    if (++a == size_t(cw_)) a = 0;
-  }
+void Compositor<P>::start_plane(int section, int plane) {
+  const Window to = window_of(section, plane);
+  // A new section starts empty: the last one ended by finishing its rays.
+  if (section == section_) plan_transition(window_, &to, section_ + 1 == int(sections_.size()));
+  section_ = section;
+  plane_ = plane;
+  window_ = to;
+  const PlaneGeometry& pg = registers_.of(frame_, plane);
+  origin_u_ = sections_[size_t(section)].col0 - pg.shift_i;
+  origin_v_ = -pg.shift_j;
+  columns_.resize(size_t(sections_[size_t(section)].columns(P)));
+  for (size_t i = 0; i < columns_.size(); ++i) columns_[i] = uint32_t(wrap(origin_u_ + int(i), cw_));
+  beam_ = std::numeric_limits<int>::min();  // no beam's row yet
 }
 
 template <int P>
-bool Compositor<P>::ready(const ShadedGroup<P>& g, const std::array<size_t, P>& s) const {
+bool Compositor<P>::ready(const ShadedGroup<P>& g, const Lanes& l) const {
+  if (next_op_ == ops_.size()) return true;  // no move queued
   for (int q = 0; q < P; ++q)
-    if (((g.valid >> q) & 1u) && pending_[s[size_t(q)]]) return false;
+    if (((g.valid >> q) & 1u) && pending_[l.row + l.column[q]]) return false;
   return true;
 }
 
 // The golden's per-sample steps (golden/raycaster.cpp render_band), on the
-// operands that arrived through the pipeline.
+// operands that arrived through the pipeline; K is the frame's path through them.
 template <int P>
+template <typename Compositor<P>::Kind K>
 inline void Compositor<P>::update(ops::RayState& r, const ShadedGroup<P>& g, int q) const {
   const float value = g.value[size_t(q)];
   const float previous = r.previous;
@@ -186,16 +191,17 @@ inline void Compositor<P>::update(ops::RayState& r, const ShadedGroup<P>& g, int
   r.has_previous = true;
   const float w = g.weight[size_t(q)];
   if (w == 0.0f) return;
-  if (!ops::alpha_mode(frame_.mode)) {
+  if constexpr (K == Kind::Value) {
     ops::accumulate_value(frame_, r, value);
-    return;
+  } else {
+    arith::Rgba c = g.colour[size_t(q)];
+    if constexpr (K == Kind::Preintegrated) {
+      if (!had_previous) return;  // no segment yet
+      c = ops::modulate_and_shade(frame_, ops::classify_preintegrated(frame_, previous, value),
+                                  g.gradient[size_t(q)]);
+    }
+    ops::composite(frame_, r, c, w);
   }
-  arith::Rgba c = g.colour[size_t(q)];
-  if (frame_.order == ClassifyOrder::Preintegrated) {
-    if (!had_previous) return;  // no segment yet
-    c = ops::modulate_and_shade(frame_, ops::classify_preintegrated(frame_, previous, value), g.gradient[size_t(q)]);
-  }
-  ops::composite(frame_, r, c, w);
 }
 
 template <int P>
@@ -207,32 +213,28 @@ void Compositor<P>::tick(sim::Fifo<ShadedGroup<P>>& in) {
   } else if (!usable(in, clock_.now)) {
     ++activity.starved;
   } else if (const ShadedGroup<P>& g = in.front(); g.pos.section == section_ || !finishing_) {
-    if (g.pos.section != section_ || g.pos.plane != plane_) {  // a new plane: queue the rays that leave
-      const Window to = window_of(g.pos.section, g.pos.plane);
-      // A new section starts empty: the last one ended by finishing its rays.
-      if (g.pos.section == section_) plan_transition(window_, &to, section_ + 1 == int(sections_.size()));
-      section_ = g.pos.section;
-      plane_ = g.pos.plane;
-      window_ = to;
-    }
-    std::array<size_t, P> slots;
-    lane_slots(g, slots);
-    if (!ready(g, slots)) {
+    if (g.pos.section != section_ || g.pos.plane != plane_) start_plane(g.pos.section, g.pos.plane);
+    const Lanes l = lanes_of(g.pos);
+    if (!ready(g, l)) {
       ++move_waits;
       ++activity.blocked;
     } else {
-      composite(g, slots);
+      composite(g, l);
       composited = true;
       ++activity.busy;
       if (g.pos.plane_last && g.pos.plane == last_plane_) {  // the section's last plane: finish its rays
         plan_transition(window_, nullptr, true);
+        mark_written(g, l);
         finishing_ = g.pos.section + 1 == int(sections_.size());
         section_ = -1;
       }
       in.pop();
     }
   }
-  move(composited ? 1 : P);
+  if (next_op_ < ops_.size())
+    move(composited ? 1 : P);
+  else
+    port_bits_ = 0;  // the mover idles
   if (finishing_ && next_op_ == ops_.size()) {
     VPSIM_CHECK(section_head_ == section_memory_.size());  // every spilled ray was read back
     finished_ = true;
@@ -240,28 +242,56 @@ void Compositor<P>::tick(sim::Fifo<ShadedGroup<P>>& in) {
 }
 
 template <int P>
-void Compositor<P>::composite(const ShadedGroup<P>& g, const std::array<size_t, P>& slots) {
-  if (!g.valid) return;
-  const PlaneGeometry& pg = registers_.of(frame_, g.pos.plane);
-  const int v = g.pos.j - pg.shift_j;
-  const int col0 = sections_[size_t(g.pos.section)].col0 + g.pos.g * P;
-  for (int q = 0; q < P; ++q) {
-    if (!((g.valid >> q) & 1u)) continue;
-    const int u = col0 + q - pg.shift_i;
-    const size_t s = slots[size_t(q)];
-    const uint64_t t = tag(u, v);
-    if (tags_[s] != t) {  // the ray's first sample in this section: its entry is free
-      VPSIM_CHECK(tags_[s] == 0 && window_.has(u, v) && s == slot(u, v));
-      tags_[s] = t;
-    }
-    ops::RayState r = states_.read(s);
-    ++samples;
-    if (r.done) continue;
-    update(r, g, q);
-    states_.write(s, r);
-    written_at_[s] = clock_.now;
-    ++composites;
+void Compositor<P>::composite(const ShadedGroup<P>& g, const Lanes& l) {
+  switch (kind_) {
+    case Kind::Value:
+      return composite_lanes<Kind::Value>(g, l);
+    case Kind::Alpha:
+      return composite_lanes<Kind::Alpha>(g, l);
+    case Kind::Preintegrated:
+      return composite_lanes<Kind::Preintegrated>(g, l);
   }
+}
+
+template <int P>
+template <typename Compositor<P>::Kind K>
+void Compositor<P>::composite_lanes(const ShadedGroup<P>& g, const Lanes& l) {
+  uint64_t read = 0, wrote = 0;  // counted here, so the stores stay out of the loop
+  for (uint32_t lanes = g.valid & kLaneMask; lanes; lanes &= lanes - 1) {  // the valid lanes
+    const int q = std::countr_zero(lanes);
+    const size_t s = l.row + l.column[q];
+    const uint64_t t = l.tag + (uint64_t(q) << 32);
+    if (tags_[s] != t) claim(s, t);
+    ops::RayState r = states_.read(s);
+    ++read;
+    if (r.done) continue;
+    update<K>(r, g, q);
+    states_.write(s, r);
+    ++wrote;
+  }
+  samples += read;
+  composites += wrote;
+}
+
+// Called when the section's last group has queued the finishes of its rays,
+// the only moves that can meet an entry the lanes wrote this cycle (a lane's
+// entry had none queued, or the group would have waited): the mover must
+// leave those entries for the next cycle. The lanes wrote every entry whose
+// ray was not done when read (peek: the value the cycle's reads returned).
+template <int P>
+void Compositor<P>::mark_written(const ShadedGroup<P>& g, const Lanes& l) {
+  for (int q = 0; q < P; ++q) {
+    const size_t s = l.row + l.column[q];
+    if (((g.valid >> q) & 1u) && !states_.peek(s).done) written_at_[s] = clock_.now;
+  }
+}
+
+// Ray t's first sample in this section: its entry is free.
+template <int P>
+void Compositor<P>::claim(size_t s, uint64_t t) {
+  const int u = int(uint32_t(t >> 32)) - (1 << 30), v = int(uint32_t(t)) - (1 << 30);
+  VPSIM_CHECK(tags_[s] == 0 && window_.has(u, v) && s == slot(u, v) && t == tag(u, v));
+  tags_[s] = t;
 }
 
 template class Compositor<1>;

@@ -70,20 +70,52 @@ class Compositor {
   struct Op {
     Move move;
     int u, v;
+    uint32_t slot;  // slot(u, v), computed once when queued
+  };
+  // Which of the golden's per-sample paths the frame takes: decided once, so
+  // the lane loop carries no per-lane mode dispatch.
+  enum class Kind : uint8_t { Value, Alpha, Preintegrated };
+  static constexpr uint32_t kLaneMask = (1u << P) - 1;  // the valid bits of a group's lanes
+  struct Lanes {  // where a group's lanes go: lane q holds ray `tag + (q << 32)` in entry row + column[q]
+    const uint32_t* column;
+    size_t row;
+    uint64_t tag;
   };
   Window window_of(int section, int plane) const;
+  void start_plane(int section, int plane);  // the group's plane is new: queue the rays that leave
   void plan_transition(const Window& from, const Window* to, bool last_section);
   void move(int budget);  // one cycle of the mover: up to `budget` moves, in order
-  void lane_slots(const ShadedGroup<P>& g, std::array<size_t, P>& slots);
-  bool ready(const ShadedGroup<P>& g, const std::array<size_t, P>& slots) const;  // no lane's entry waits for a move
-  // Flattened: the golden's per-sample steps inline into the lane loop.
-  [[gnu::flatten]] void composite(const ShadedGroup<P>& g, const std::array<size_t, P>& slots);
-  size_t slot(int u, int v) const {
-    const int a = u % cw_, b = v % ch_;
-    return size_t(b < 0 ? b + ch_ : b) * size_t(cw_) + size_t(a < 0 ? a + cw_ : a);
+  [[gnu::always_inline]] Lanes lanes_of(const GroupPos& pos) {
+    if (pos.j != beam_) {  // a new beam: its row and lane 0's ray
+      beam_ = pos.j;
+      beam_row_ = size_t(wrap(origin_v_ + pos.j, ch_)) * size_t(cw_);
+      beam_tag_ = tag(origin_u_, origin_v_ + pos.j);
+    }
+    const int i = pos.g * P;  // the group's first lane in the section
+    return {columns_.data() + i, beam_row_, beam_tag_ + (uint64_t(uint32_t(i)) << 32)};
   }
+  bool ready(const ShadedGroup<P>& g, const Lanes& l) const;  // no lane's entry waits for a move
+  void composite(const ShadedGroup<P>& g, const Lanes& l);  // the lanes' samples into their rays
+  // Flattened: the Sram accesses and the golden's per-sample steps inline into the lane loop.
+  template <Kind K>
+  [[gnu::flatten]] void composite_lanes(const ShadedGroup<P>& g, const Lanes& l);
+  void mark_written(const ShadedGroup<P>& g, const Lanes& l);
+  [[gnu::cold, gnu::noinline]] void claim(size_t s, uint64_t t);
+  size_t slot(int u, int v) const { return size_t(wrap(v, ch_)) * size_t(cw_) + size_t(wrap(u, cw_)); }
+  // x mod m in [0, m) (m > 0), without a division when x is within one m of it.
+  static int wrap(int x, int m) {
+    if (x >= m)
+      x -= m;
+    else if (x < 0)
+      x += m;
+    if (unsigned(x) < unsigned(m)) return x;
+    x %= m;
+    return x < 0 ? x + m : x;
+  }
+  // A ray's id: u and v offset by 2^30, so tag(u + q, v) == tag(u, v) + (q << 32) in 64-bit arithmetic.
   static uint64_t tag(int u, int v) { return uint64_t(uint32_t(u + (1 << 30))) << 32 | uint32_t(v + (1 << 30)); }
   // Inlined, so the ray state stays in registers from the SRAM read to the write.
+  template <Kind K>
   [[gnu::always_inline]] inline void update(ops::RayState& r, const ShadedGroup<P>& g, int q) const;
 
   const sim::Clock& clock_;
@@ -92,7 +124,16 @@ class Compositor {
   int last_plane_;
   CompositorConfig config_;
   int cw_ = 1, ch_ = 1;
+  Kind kind_;
   PlaneRegisters registers_;
+  // The plane's ray of lane 0 of group 0 at beam 0; per lane of the section
+  // (group * P + lane) the column of its ray's entries; the last beam's row
+  // and ray of lane 0.
+  int origin_u_ = 0, origin_v_ = 0;
+  std::vector<uint32_t> columns_;
+  int beam_ = 0;
+  size_t beam_row_ = 0;
+  uint64_t beam_tag_ = 0;
   sim::Sram<ops::RayState> states_;
   // Which ray each entry holds, 0: none (its state is the initial one).
   // Hardware keeps one valid bit per entry; the ray's id is the model's
@@ -100,7 +141,9 @@ class Compositor {
   std::vector<uint64_t> tags_;
   std::vector<uint16_t> pending_;  // per entry: queued moves that concern it
   // Per entry: the last cycle it was written. A write lands the next cycle,
-  // so the mover leaves an entry written this cycle for the next one.
+  // so the mover leaves an entry written this cycle for the next one. The
+  // mover's own writes set it; the lanes' only where the mover can meet them
+  // (see tick).
   std::vector<uint64_t> written_at_;
   std::vector<ops::RayState> section_memory_;  // off chip: a FIFO
   size_t section_head_ = 0;
