@@ -228,7 +228,7 @@ void Compositor<P>::tick(sim::Fifo<ShadedGroup<P>>& in) {
         finishing_ = g.pos.section + 1 == int(sections_.size());
         section_ = -1;
       }
-      in.pop();
+      in.drop();
     }
   }
   if (next_op_ < ops_.size())

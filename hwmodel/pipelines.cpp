@@ -83,7 +83,7 @@ void Sequencer<P>::tick(sim::Fifo<ColumnGroup<P>>& out) {
   ColumnGroup<P>& c = column_;
   c.pos = {section_, p, j_, g_, g_ == groups_ - 1, g_ == groups_ - 1 && j_ == nj, clock_.now + uint64_t(latency_)};
   uint16_t v[4][P];  // per slice t-1 .. t+2: lane q's voxel of column col0 + g*P + q
-  for (int s = 0; s < 4; ++s) slices_.read_group(g_, j_, slots_of_plane_[s], v[s]);
+  slices_.read_groups(g_, j_, slots_of_plane_, v);
   auto& x = c.q;
   for (int q = 0; q < P; ++q) {
     x[kValue0][size_t(q)] = float(v[1][q]);
@@ -167,7 +167,7 @@ void InterpolateI<P>::tick(sim::Fifo<ColumnGroup<P>>& in, sim::Fifo<ColumnGroup<
     with_quantities(nq_, [&]<int N>() {
       for (size_t k = 0; k < N; ++k) held_.q[k] = c.q[k];
     });
-    in.pop();
+    in.drop();
     holding_ = true;
   }
 }
@@ -216,7 +216,7 @@ void InterpolateJK<P>::tick(sim::Fifo<ColumnGroup<P>>& in, sim::Fifo<SampleGroup
     const ColumnGroup<P>& a = beam_.front();
     out.push(sample(a, a));
     if (a.pos.beam_last) draining_ = false;
-    beam_.pop();
+    beam_.drop();
     ++activity.busy;
     return;
   }
@@ -232,7 +232,7 @@ void InterpolateJK<P>::tick(sim::Fifo<ColumnGroup<P>>& in, sim::Fifo<SampleGroup
   if (a.pos.j >= 0) {
     VPSIM_CHECK(beam_.can_pop());
     out.push(sample(beam_.front(), a));
-    beam_.pop();
+    beam_.drop();
   }
   draining_ = a.pos.plane_last;
   beam_.push(in.pop());
@@ -296,8 +296,8 @@ void Gradient<P>::tick(sim::Fifo<SampleGroup<P>>& in, sim::Fifo<GradientGroup<P>
   }
   if (drain_) {  // the plane's last two beams were only neighbours: reset both FIFOs
     VPSIM_CHECK(beam1_.size() == size_t(drain_) && beam2_.size() == size_t(drain_));
-    while (beam1_.can_pop()) beam1_.pop();
-    while (beam2_.can_pop()) beam2_.pop();
+    while (beam1_.can_pop()) beam1_.drop();
+    while (beam2_.can_pop()) beam2_.drop();
     drain_ = 0;
     ++activity.busy;
     return;
@@ -320,7 +320,7 @@ void Gradient<P>::tick(sim::Fifo<SampleGroup<P>>& in, sim::Fifo<GradientGroup<P>
       return;
     }
     beam2_.push(BeamValues<P>{beam1_.front().value});
-    beam1_.pop();
+    beam1_.drop();
     beam1_.push(in.pop());
   } else {
     if (!beam1_.can_push() || !beam2_.can_push() || !beam1_.can_pop() || !beam2_.can_pop() ||
@@ -339,7 +339,7 @@ void Gradient<P>::tick(sim::Fifo<SampleGroup<P>>& in, sim::Fifo<GradientGroup<P>
     held_.centre = centre;
     held_.above.value = above.value;
     holding_ = true;
-    beam1_.pop();
+    beam1_.drop();
     beam2_.push(BeamValues<P>{centre.value});
     const bool plane_last = above.pos.plane_last;
     beam1_.push(in.pop());
@@ -399,7 +399,7 @@ void Shader<P>::tick(sim::Fifo<GradientGroup<P>>& in, sim::Fifo<ShadedGroup<P>>&
   }
   lut_reads += classified;
   shaded += classified;
-  in.pop();
+  in.drop();
   out.push(o);
   ++activity.busy;
 }

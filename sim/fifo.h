@@ -49,13 +49,18 @@ class Fifo {
     if (!can_pop()) fail_empty("front");
     return ring_[head_].value;
   }
-  T pop() {
+  [[nodiscard]] T pop() {
+    T v = std::move(ring_[head_].value);
+    drop();
+    return v;
+  }
+  // pop() for an entry the consumer has already read through front(): no copy
+  // of it (groups of the pipelines are hundreds of bytes).
+  void drop() {
     if (!can_pop()) fail_empty("pop");
-    Slot& s = ring_[head_];
-    s.ready = clock_->now + 1;  // free from the next cycle on
+    ring_[head_].ready = clock_->now + 1;  // free from the next cycle on
     head_ = next(head_);
     ++pops_;
-    return std::move(s.value);
   }
 
   // ---- producer side
@@ -63,10 +68,15 @@ class Fifo {
   bool can_push() const { return ring_[tail_].ready <= clock_->now; }
   // Free slots this cycle: capacity - (occupancy at cycle start + pushes this cycle).
   size_t space() const { return capacity_ - used(); }
-  void push(T v) {
+  // By reference: an entry is copied once, into its slot.
+  void push(const T& v) { place() = v; }
+  void push(T&& v) { place() = std::move(v); }
+
+ private:
+  // Claims the tail slot for a push and returns where its value goes.
+  T& place() {
     if (!can_push()) fail_full();
     Slot& s = ring_[tail_];
-    s.value = std::move(v);
     s.ready = kFull | (clock_->now + 1);  // visible from the next cycle on
     tail_ = next(tail_);
     ++pushes_;
@@ -79,8 +89,10 @@ class Fifo {
       if (j >= capacity_) j -= capacity_;
       if (ring_[j].ready > clock_->now) peak_ = used();
     }
+    return s.value;
   }
 
+ public:
   // Entries held now. Between cycles (after every unit ran, before ++now) this is
   // the end-of-cycle occupancy, independent of evaluation order: sample it there.
   size_t size() const { return size_t(pushes_ - pops_); }

@@ -8,6 +8,8 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <gtest/gtest.h>
+
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -17,6 +19,14 @@
 #include <vector>
 
 namespace vpsim::test {
+
+// A scratch directory for the running test, unique to this process too, so
+// two test runs at once (two worktrees, ctest -j) never share one.
+inline std::filesystem::path test_scratch_dir(const std::string& prefix) {
+  return std::filesystem::temp_directory_path() /
+         (prefix + std::to_string(::getpid()) + "_" +
+          ::testing::UnitTest::GetInstance()->current_test_info()->name());
+}
 
 inline std::string slurp(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);

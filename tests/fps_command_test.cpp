@@ -24,6 +24,7 @@ namespace fs = std::filesystem;
 using Result = vpsim::test::CommandResult;
 
 using vpsim::test::slurp;
+using vpsim::test::test_scratch_dir;
 
 void spit(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
 
@@ -86,8 +87,7 @@ double stats_cycles(const fs::path& stats_json) {
 class FpsCommand : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("vpsim_fps_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    dir_ = test_scratch_dir("vpsim_fps_");
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }

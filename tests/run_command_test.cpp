@@ -19,14 +19,14 @@ namespace fs = std::filesystem;
 using Result = vpsim::test::CommandResult;
 
 using vpsim::test::slurp;
+using vpsim::test::test_scratch_dir;
 
 Result vpsim(const std::string& args, const fs::path& dir) { return vpsim::test::vpsim_command(args, dir); }
 
 class RunCommand : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("vpsim_run_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    dir_ = test_scratch_dir("vpsim_run_");
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }

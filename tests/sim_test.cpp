@@ -138,7 +138,7 @@ TEST(Fifo, PushIntoFullFailsNamingFifoCycleOccupancy) {
 TEST(Fifo, PopWithoutVisibleEntryFailsNamingFifo) {
   Clock clock;
   Fifo<int> f(clock, "pipe1.slice", 3, 8);
-  std::string msg = error_of([&] { f.pop(); });
+  std::string msg = error_of([&] { f.drop(); });
   EXPECT_PRED2(contains, msg, "pipe1.slice");
   EXPECT_PRED2(contains, msg, "cycle 0");
   EXPECT_PRED2(contains, msg, "0/3");

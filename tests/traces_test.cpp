@@ -37,12 +37,12 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 using vpsim::test::slurp;
+using vpsim::test::test_scratch_dir;
 
 class Traces : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("vpsim_traces_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    dir_ = test_scratch_dir("vpsim_traces_");
     fs::remove_all(dir_);
     fs::create_directories(dir_);
   }
