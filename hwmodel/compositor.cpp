@@ -257,8 +257,9 @@ template <int P>
 template <typename Compositor<P>::Kind K>
 void Compositor<P>::composite_lanes(const ShadedGroup<P>& g, const Lanes& l) {
   uint64_t read = 0, wrote = 0;  // counted here, so the stores stay out of the loop
-  for (uint32_t lanes = g.valid & kLaneMask; lanes; lanes &= lanes - 1) {  // the valid lanes
-    const int q = std::countr_zero(lanes);
+#pragma GCC unroll 16  // P lanes: constant offsets into the group and the tables
+  for (int q = 0; q < P; ++q) {
+    if (!((g.valid >> q) & 1u)) continue;
     const size_t s = l.row + l.column[q];
     const uint64_t t = l.tag + (uint64_t(q) << 32);
     if (tags_[s] != t) claim(s, t);

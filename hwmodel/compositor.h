@@ -46,7 +46,9 @@ class Compositor {
   // ConfigError if the section memory cannot hold what the frame needs.
   Compositor(const sim::Clock& clock, const FrameSetup& frame, const std::vector<Section>& sections,
              const std::vector<int>& planes, const CompositorConfig& config);
-  void tick(sim::Fifo<ShadedGroup<P>>& in);
+  // Flattened: the lane loop, with its Sram accesses and the golden's
+  // per-sample steps, inline (the rare paths stay calls: noinline below).
+  [[gnu::flatten]] void tick(sim::Fifo<ShadedGroup<P>>& in);
   bool done() const { return finished_; }
   const Image& base_plane() const { return base_; }
   bool finishing() const { return finishing_; }  // for traces: the last section's rays are being finished
@@ -82,9 +84,9 @@ class Compositor {
     uint64_t tag;
   };
   Window window_of(int section, int plane) const;
-  void start_plane(int section, int plane);  // the group's plane is new: queue the rays that leave
-  void plan_transition(const Window& from, const Window* to, bool last_section);
-  void move(int budget);  // one cycle of the mover: up to `budget` moves, in order
+  [[gnu::noinline]] void start_plane(int section, int plane);  // the group's plane is new: queue the rays that leave
+  [[gnu::noinline]] void plan_transition(const Window& from, const Window* to, bool last_section);
+  [[gnu::noinline]] void move(int budget);  // one cycle of the mover: up to `budget` moves, in order
   [[gnu::always_inline]] Lanes lanes_of(const GroupPos& pos) {
     if (pos.j != beam_) {  // a new beam: its row and lane 0's ray
       beam_ = pos.j;
@@ -96,10 +98,9 @@ class Compositor {
   }
   bool ready(const ShadedGroup<P>& g, const Lanes& l) const;  // no lane's entry waits for a move
   void composite(const ShadedGroup<P>& g, const Lanes& l);  // the lanes' samples into their rays
-  // Flattened: the Sram accesses and the golden's per-sample steps inline into the lane loop.
   template <Kind K>
-  [[gnu::flatten]] void composite_lanes(const ShadedGroup<P>& g, const Lanes& l);
-  void mark_written(const ShadedGroup<P>& g, const Lanes& l);
+  void composite_lanes(const ShadedGroup<P>& g, const Lanes& l);
+  [[gnu::noinline]] void mark_written(const ShadedGroup<P>& g, const Lanes& l);
   [[gnu::cold, gnu::noinline]] void claim(size_t s, uint64_t t);
   size_t slot(int u, int v) const { return size_t(wrap(v, ch_)) * size_t(cw_) + size_t(wrap(u, cw_)); }
   // x mod m in [0, m) (m > 0), without a division when x is within one m of it.
