@@ -295,6 +295,11 @@ void Compositor<P>::claim(size_t s, uint64_t t) {
   tags_[s] = t;
 }
 
+template <int P>
+void Compositor<P>::bad_group(const GroupPos& pos) {
+  ::vpsim::detail::check_failed(__FILE__, __LINE__, "group " + std::to_string(pos.g) + " outside its section");
+}
+
 template class Compositor<1>;
 template class Compositor<2>;
 template class Compositor<4>;

@@ -94,6 +94,7 @@ class Compositor {
       beam_tag_ = tag(origin_u_, origin_v_ + pos.j);
     }
     const int i = pos.g * P;  // the group's first lane in the section
+    if (size_t(unsigned(i)) + P > columns_.size()) bad_group(pos);
     return {columns_.data() + i, beam_row_, beam_tag_ + (uint64_t(uint32_t(i)) << 32)};
   }
   bool ready(const ShadedGroup<P>& g, const Lanes& l) const;  // no lane's entry waits for a move
@@ -102,6 +103,7 @@ class Compositor {
   void composite_lanes(const ShadedGroup<P>& g, const Lanes& l);
   [[gnu::noinline]] void mark_written(const ShadedGroup<P>& g, const Lanes& l);
   [[gnu::cold, gnu::noinline]] void claim(size_t s, uint64_t t);
+  [[noreturn, gnu::cold, gnu::noinline]] static void bad_group(const GroupPos& pos);
   size_t slot(int u, int v) const { return size_t(wrap(v, ch_)) * size_t(cw_) + size_t(wrap(u, cw_)); }
   // x mod m in [0, m) (m > 0), without a division when x is within one m of it.
   static int wrap(int x, int m) {
@@ -144,7 +146,7 @@ class Compositor {
   // Per entry: the last cycle it was written. A write lands the next cycle,
   // so the mover leaves an entry written this cycle for the next one. The
   // mover's own writes set it; the lanes' only where the mover can meet them
-  // (see tick).
+  // (mark_written).
   std::vector<uint64_t> written_at_;
   std::vector<ops::RayState> section_memory_;  // off chip: a FIFO
   size_t section_head_ = 0;
