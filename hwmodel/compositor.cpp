@@ -257,8 +257,9 @@ template <int P>
 template <typename Compositor<P>::Kind K>
 void Compositor<P>::composite_lanes(const ShadedGroup<P>& g, const Lanes& l) {
   uint64_t read = 0, wrote = 0;  // counted here, so the stores stay out of the loop
-  for (uint32_t lanes = g.valid & kLaneMask; lanes; lanes &= lanes - 1) {  // the valid lanes
-    const int q = std::countr_zero(lanes);
+#pragma GCC unroll 16  // P lanes: constant offsets into the group and the tables
+  for (int q = 0; q < P; ++q) {
+    if (!((g.valid >> q) & 1u)) continue;
     const size_t s = l.row + l.column[q];
     const uint64_t t = l.tag + (uint64_t(q) << 32);
     if (tags_[s] != t) claim(s, t);
@@ -292,6 +293,11 @@ void Compositor<P>::claim(size_t s, uint64_t t) {
   const int u = int(uint32_t(t >> 32)) - (1 << 30), v = int(uint32_t(t)) - (1 << 30);
   VPSIM_CHECK(tags_[s] == 0 && window_.has(u, v) && s == slot(u, v) && t == tag(u, v));
   tags_[s] = t;
+}
+
+template <int P>
+void Compositor<P>::bad_group(const GroupPos& pos) {
+  ::vpsim::detail::check_failed(__FILE__, __LINE__, "group " + std::to_string(pos.g) + " outside its section");
 }
 
 template class Compositor<1>;
