@@ -90,7 +90,12 @@ SliceLoader::SliceLoader(const sim::Clock& clock, const FrameSetup& frame, Voxel
   const SliceMemory::Layout& m = slices.layout();
   decode_ = {size_t(frame.perm[0]), size_t(frame.perm[1]), size_t(frame.perm[2]), frame.flip_k ? nk_ - 1 : 0,
              frame.flip_k ? -1 : 1, unsigned(frame.pdims[0] - 2), unsigned(frame.pdims[1] - 2), unsigned(window_),
-             m.groups, m.lane_bits, slices.pipelines() - 1};
+             m.groups, m.lane_bits, slices.pipelines() - 1, {}};
+  for (unsigned w = 0; w < kBurstWords; ++w) {  // the layout's word offsets, permuted once
+    const VoxelCoord& o = memory.mapper().word_offset(w);
+    const int obj[3] = {o.x, o.y, o.z};
+    decode_.word[w] = {obj[decode_.pi], obj[decode_.pj], decode_.t_per_k * obj[decode_.pk]};
+  }
   next_group_end_ = group_end(0);
   // PendingWrite keeps bank addresses in 32 bits.
   VPSIM_CHECK(uint64_t(slices.slots()) * uint64_t(m.beams) * uint64_t(m.groups) <= UINT32_MAX);
@@ -146,11 +151,14 @@ void SliceLoader::issue() {
   // In order: a burst waits while its module's request FIFO is full.
   if (next_request_ == queue_.size()) return;
   const auto [b, section] = queue_[next_request_];
-  if (!next_fifo_) next_fifo_ = &memory_.request_fifo(memory_.mapper().location(b).module);  // once per burst
+  if (!next_fifo_) {  // once per burst; the request carries the location to the memory
+    next_location_ = memory_.mapper().location(b);
+    next_fifo_ = &memory_.request_fifo(next_location_.module);
+  }
   auto& fifo = *next_fifo_;
   if (!fifo.can_push()) return;
   next_fifo_ = nullptr;
-  fifo.push({uint64_t(b), b});
+  fifo.push({uint64_t(b), b, true, next_location_});
   if (issued_for_[b] == section)
     ++reread_;
   else if (issued_for_[b] >= 0)
@@ -211,7 +219,7 @@ void SliceLoader::make_room() {
 }
 
 void SliceLoader::accept(const BurstResponse& r) {
-  const BurstVoxels bv = memory_.mapper().voxels_of(r.burst);
+  const VoxelMapper::Origin o = memory_.mapper().origin_of(r.burst);
   make_room();
   PendingWrite* out = &pending_[pending_end_];
   // Locals: the stores below would make the compiler reload members.
@@ -220,10 +228,11 @@ void SliceLoader::accept(const BurstResponse& r) {
   int last_t = -1;  // a burst spans at most a few slices: look each up once
   Holder h;
   bool has_slot = false;
-  for (unsigned valid = bv.valid; valid != 0; valid &= valid - 1) {
+  const int first[3] = {o.first.x, o.first.y, o.first.z};  // word w: (i0, j0, t0) + d.word[w]
+  const int i0 = first[d.pi], j0 = first[d.pj], t0 = d.t_of_k0 + d.t_per_k * first[d.pk];
+  for (unsigned valid = o.valid; valid != 0; valid &= valid - 1) {
     const unsigned w = unsigned(std::countr_zero(valid));
-    const int obj[3] = {bv.at[w].x, bv.at[w].y, bv.at[w].z};
-    const int i = obj[d.pi], j = obj[d.pj], t = d.t_of_k0 + d.t_per_k * obj[d.pk];
+    const int i = i0 + d.word[w].i, j = j0 + d.word[w].j, t = t0 + d.word[w].t;
     if (t != last_t) {
       // The one entry of slice t holding a slot, if any: its latest (slots <= Nk).
       last_t = t;

@@ -152,6 +152,7 @@ class SliceLoader {
     unsigned ni_inner, nj_inner;       // Ni - 2, Nj - 2: (i - 1) below it means no edge copies along i
     unsigned window;
     int groups, lane_bits, lane_mask;
+    struct { int i, j, t; } word[kBurstWords];  // word w's voxel (i, j, t) relative to the burst's first
   } decode_{};
   int released_ = 0;
   int window_ = 0;                     // local columns of a section (groups x P)
@@ -176,6 +177,7 @@ class SliceLoader {
   std::vector<Queued> queue_;          // bursts to request, in order
   size_t next_request_ = 0;
   sim::Fifo<BurstRequest>* next_fifo_ = nullptr;  // of queue_[next_request_]'s module, once looked up
+  BurstLocation next_location_{};                 // and its location
   std::array<int, 2> burst_step_{1, 1};  // voxels per burst along i and j
   uint32_t burst_stride_i_ = 1;          // burst id step from one burst to the next along i
   // Per burst: entries below this get its voxels (it was requested, or is

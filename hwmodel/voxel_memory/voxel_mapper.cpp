@@ -104,10 +104,11 @@ BurstLocation VoxelMapper::location(uint32_t b) const {
   return {module, bank, row, (n - row * bursts_per_row_) * burst_length_};
 }
 
-uint8_t VoxelMapper::edge_valid(const BurstVoxels& v) const {
+uint8_t VoxelMapper::edge_valid(VoxelCoord first) const {
   uint8_t valid = 0;
   for (unsigned w = 0; w < kBurstWords; ++w)
-    if (v.at[w].x < dims_[0] && v.at[w].y < dims_[1] && v.at[w].z < dims_[2]) valid |= uint8_t(1u << w);
+    if (first.x + offset_[w].x < dims_[0] && first.y + offset_[w].y < dims_[1] && first.z + offset_[w].z < dims_[2])
+      valid |= uint8_t(1u << w);
   return valid;
 }
 

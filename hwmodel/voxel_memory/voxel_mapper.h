@@ -76,14 +76,25 @@ class VoxelMapper {
     if (layout_ == VoxelLayout::Linear) return uint32_t(x) & (kBurstWords - 1);
     return uint32_t(x & 1) | uint32_t(y & 1) << 1 | uint32_t(z & 1) << 2;
   }
-  // The burst's first voxel plus a fixed offset per word (once per response).
-  BurstVoxels voxels_of(uint32_t burst) const {
+  // The burst's first voxel and its valid bits: word w holds first + word_offset(w)
+  // (once per response; voxels_of without spelling out the eight coordinates).
+  struct Origin {
+    VoxelCoord first;
+    uint8_t valid;
+  };
+  Origin origin_of(uint32_t burst) const {
     const uint32_t yz = gx_div_.div(burst), gx = burst - yz * grid_[0];
     const uint32_t gz = gy_div_.div(yz), gy = yz - gz * grid_[1];
-    const int x0 = int(gx << shift_[0]), y0 = int(gy << shift_[1]), z0 = int(gz << shift_[2]);
+    const VoxelCoord first{int(gx << shift_[0]), int(gy << shift_[1]), int(gz << shift_[2])};
+    return {first, gx < full_[0] && gy < full_[1] && gz < full_[2] ? uint8_t(0xff) : edge_valid(first)};
+  }
+  const VoxelCoord& word_offset(unsigned w) const { return offset_[w]; }  // the same for every burst
+  BurstVoxels voxels_of(uint32_t burst) const {
+    const Origin o = origin_of(burst);
     BurstVoxels v;
-    for (unsigned w = 0; w < kBurstWords; ++w) v.at[w] = {x0 + offset_[w].x, y0 + offset_[w].y, z0 + offset_[w].z};
-    v.valid = gx < full_[0] && gy < full_[1] && gz < full_[2] ? uint8_t(0xff) : edge_valid(v);
+    for (unsigned w = 0; w < kBurstWords; ++w)
+      v.at[w] = {o.first.x + offset_[w].x, o.first.y + offset_[w].y, o.first.z + offset_[w].z};
+    v.valid = o.valid;
     return v;
   }
   BurstLocation location(uint32_t burst) const;
@@ -99,7 +110,7 @@ class VoxelMapper {
   uint32_t rows_used() const { return rows_used_; }  // rows per bank that hold voxels
 
  private:
-  uint8_t edge_valid(const BurstVoxels& v) const;  // the valid bits of a burst at the volume's edge
+  uint8_t edge_valid(VoxelCoord first) const;  // the valid bits of a burst at the volume's edge
 
   VoxelLayout layout_;
   std::array<int, 3> dims_;

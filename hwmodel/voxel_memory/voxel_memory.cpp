@@ -113,7 +113,7 @@ void VoxelMemory::accept(unsigned m) {
     throw sim::SimError(name_ + ": burst " + std::to_string(r.burst) + " requested at cycle " +
                         std::to_string(clock_->now) + " does not exist (" + std::to_string(mapper_.bursts()) +
                         " bursts)");
-  const BurstLocation l = mapper_.location(r.burst);
+  const BurstLocation l = r.located ? r.where : mapper_.location(r.burst);
   if (l.module != m)
     throw sim::SimError(name_ + ": burst " + std::to_string(r.burst) + " lives in module " +
                         std::to_string(l.module) + " but was requested from module " + std::to_string(m) +

@@ -2,7 +2,8 @@
 //
 // Interface (pipeline clock):
 //   request_fifo(m)  one per module; the consumer pushes BurstRequest{tag, burst} into
-//                    the FIFO of the module that holds the burst (mapper().location(b).module);
+//                    the FIFO of the module that holds the burst (mapper().location(b).module),
+//                    optionally with that location (located, where);
 //                    each module accepts at most one request per pipeline cycle.
 //   response_fifo()  one merged FIFO of BurstResponse{tag, burst, words}. Within a module
 //                    responses come in request order; across modules in order of
@@ -40,6 +41,10 @@ namespace vpsim::hw {
 struct BurstRequest {
   uint64_t tag = 0;    // the consumer's own; returned unchanged
   uint32_t burst = 0;  // burst id from the mapper
+  // Optional: mapper().location(burst), when the consumer worked it out to pick the
+  // module's FIFO anyway (the memory then need not decode the burst id again).
+  bool located = false;
+  BurstLocation where{};
 };
 
 struct BurstResponse {
