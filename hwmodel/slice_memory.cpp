@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <bit>
 #include <string>
+#include <type_traits>
 
 #include "golden/errors.h"
 
@@ -90,11 +91,13 @@ SliceLoader::SliceLoader(const sim::Clock& clock, const FrameSetup& frame, Voxel
   const SliceMemory::Layout& m = slices.layout();
   decode_ = {size_t(frame.perm[0]), size_t(frame.perm[1]), size_t(frame.perm[2]), frame.flip_k ? nk_ - 1 : 0,
              frame.flip_k ? -1 : 1, unsigned(frame.pdims[0] - 2), unsigned(frame.pdims[1] - 2), unsigned(window_),
-             m.groups, m.lane_bits, slices.pipelines() - 1, {}};
+             m.groups, m.lane_bits, slices.pipelines() - 1, {}, 0, 0};
   for (unsigned w = 0; w < kBurstWords; ++w) {  // the layout's word offsets, permuted once
     const VoxelCoord& o = memory.mapper().word_offset(w);
     const int obj[3] = {o.x, o.y, o.z};
     decode_.word[w] = {obj[decode_.pi], obj[decode_.pj], decode_.t_per_k * obj[decode_.pk]};
+    decode_.span_i = std::max(decode_.span_i, decode_.word[w].i);
+    decode_.span_j = std::max(decode_.span_j, decode_.word[w].j);
   }
   next_group_end_ = group_end(0);
   // PendingWrite keeps bank addresses in 32 bits.
@@ -230,27 +233,35 @@ void SliceLoader::accept(const BurstResponse& r) {
   bool has_slot = false;
   const int first[3] = {o.first.x, o.first.y, o.first.z};  // word w: (i0, j0, t0) + d.word[w]
   const int i0 = first[d.pi], j0 = first[d.pj], t0 = d.t_of_k0 + d.t_per_k * first[d.pk];
-  for (unsigned valid = o.valid; valid != 0; valid &= valid - 1) {
-    const unsigned w = unsigned(std::countr_zero(valid));
-    const int i = i0 + d.word[w].i, j = j0 + d.word[w].j, t = t0 + d.word[w].t;
-    if (t != last_t) {
-      // The one entry of slice t holding a slot, if any: its latest (slots <= Nk).
-      last_t = t;
-      h = holder_[size_t(t)];
-      has_slot = h.entry >= lo;
+  // The per-word loop, without the edge tests when no word of the burst is at an edge.
+  auto take = [&](auto interior) {
+    for (unsigned valid = o.valid; valid != 0; valid &= valid - 1) {
+      const unsigned w = unsigned(std::countr_zero(valid));
+      const int i = i0 + d.word[w].i, j = j0 + d.word[w].j, t = t0 + d.word[w].t;
+      if (t != last_t) {
+        // The one entry of slice t holding a slot, if any: its latest (slots <= Nk).
+        last_t = t;
+        h = holder_[size_t(t)];
+        has_slot = h.entry >= lo;
+      }
+      if (!has_slot) continue;  // read again later
+      const int l = i - h.col0;
+      if (unsigned(l) >= d.window) continue;  // another section's column
+      uint8_t& seen = h.written[size_t(j) * d.window + unsigned(l)];
+      if (seen) continue;
+      seen = 1;
+      const bool inner = decltype(interior)::value || (unsigned(i - 1) < d.ni_inner && unsigned(j - 1) < d.nj_inner);
+      if (inner)  // no edge copies
+        *out++ = {uint32_t(h.base + size_t(j * d.groups + (l >> d.lane_bits))), uint32_t(h.entry), r.words[w],
+                  uint8_t(l & d.lane_mask)};
+      else
+        out = store_edge(out, i, j, l, uint32_t(h.entry), slot_of(h.entry), r.words[w]);
     }
-    if (!has_slot) continue;  // read again later
-    const int l = i - h.col0;
-    if (unsigned(l) >= d.window) continue;  // another section's column
-    uint8_t& seen = h.written[size_t(j) * d.window + unsigned(l)];
-    if (seen) continue;
-    seen = 1;
-    if (unsigned(i - 1) < d.ni_inner && unsigned(j - 1) < d.nj_inner) [[likely]]  // no edge copies
-      *out++ = {uint32_t(h.base + size_t(j * d.groups + (l >> d.lane_bits))), uint32_t(h.entry), r.words[w],
-                uint8_t(l & d.lane_mask)};
-    else
-      out = store_edge(out, i, j, l, uint32_t(h.entry), slot_of(h.entry), r.words[w]);
-  }
+  };
+  if (i0 >= 1 && i0 + d.span_i <= int(d.ni_inner) && j0 >= 1 && j0 + d.span_j <= int(d.nj_inner)) [[likely]]
+    take(std::true_type{});
+  else
+    take(std::false_type{});
   pending_end_ = size_t(out - pending_.data());
   peak_pending_ = std::max<uint64_t>(peak_pending_, pending_end_ - pending_head_);
 }

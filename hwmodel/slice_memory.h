@@ -153,6 +153,7 @@ class SliceLoader {
     unsigned window;
     int groups, lane_bits, lane_mask;
     struct { int i, j, t; } word[kBurstWords];  // word w's voxel (i, j, t) relative to the burst's first
+    int span_i, span_j;                // largest word offsets along i and j
   } decode_{};
   int released_ = 0;
   int window_ = 0;                     // local columns of a section (groups x P)
