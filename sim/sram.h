@@ -5,7 +5,9 @@
 //   staged and lands in t+1, whatever order the units of t run in. The staging list
 //   holds at most write_ports entries and is applied lazily by the first access in a
 //   later cycle, so nothing runs between cycles; that access also resets the port
-//   counts, so every other access costs one compare of the cycle.
+//   counts, so every other access costs one compare of the cycle. Each entry
+//   keeps the cycle it was last staged in, so the check for a second write to it
+//   is one compare, however many write ports there are.
 // - More than read_ports reads or write_ports writes in one cycle, two writes to one
 //   address in one cycle, or an address >= entries: SimError.
 // Separate read and write ports (a two-port SRAM); a shared read/write port is not
@@ -30,7 +32,7 @@ class Sram {
        unsigned write_ports)
       : clock_(&clock), name_(std::move(name)), entries_(entries), bits_per_entry_(bits_per_entry),
         read_ports_(read_ports), write_ports_(write_ports), storage_bits_(uint64_t(entries) * bits_per_entry),
-        data_(entries), staged_(write_ports) {
+        data_(entries), staged_at_(entries, UINT64_MAX), staged_addr_(write_ports), staged_value_(write_ports) {
     if (entries == 0 || read_ports == 0)
       throw SimError("sram '" + name_ + "': needs at least one entry and one read port");
   }
@@ -61,15 +63,81 @@ class Sram {
     reads_ += N;
     for (int r = 0; r < N; ++r) out[r] = data_[addrs[r]];
   }
+  // read_n of the lanes r with bit r of `mask` set (out[r] of the others is
+  // left alone): the same as their read() calls in lane order.
+  template <int N>
+  void read_n(const size_t (&addrs)[N], T (&out)[N], uint32_t mask) {
+    static_assert(N <= 32);
+    sync();
+    unsigned n = 0;
+    bool ok = true;
+    for (int r = 0; r < N; ++r)
+      if ((mask >> r) & 1u) {
+        ++n;
+        ok &= addrs[r] < entries_;
+      }
+    if (!ok || reads_now_ + n > read_ports_) [[unlikely]] {
+      for (int r = 0; r < N; ++r)
+        if ((mask >> r) & 1u) out[r] = read(addrs[r]);
+      return;
+    }
+    reads_now_ += n;
+    reads_ += n;
+    for (int r = 0; r < N; ++r)
+      if ((mask >> r) & 1u) out[r] = data_[addrs[r]];
+  }
 
   void write(size_t addr, T value) {
     sync();
     if (staged_count_ == write_ports_) fail_ports("write", addr, write_ports_);
     if (addr >= entries_) fail_address("write", addr);
-    for (unsigned i = 0; i < staged_count_; ++i)
-      if (staged_[i].addr == addr) fail_address("second write in one cycle to", addr);
-    staged_[staged_count_++] = Staged{addr, std::move(value)};
+    if (staged_at_[addr] == cycle_) fail_address("second write in one cycle to", addr);
+    staged_at_[addr] = cycle_;
+    staged_addr_[staged_count_] = addr;
+    staged_value_[staged_count_++] = std::move(value);
     ++writes_;
+  }
+
+  // write() of values[r] to addrs[r] for the lanes r with bit r of `mask` set,
+  // in lane order: the same checks, counts and errors as those calls, with one
+  // port compare for all of them.
+  template <int N>
+  void write_n(const size_t (&addrs)[N], const T (&values)[N], uint32_t mask) {
+    static_assert(N <= 32);
+    sync();
+    unsigned n = 0;
+    bool ok = true;
+    for (int r = 0; r < N; ++r)
+      if ((mask >> r) & 1u) {
+        ++n;
+        ok &= addrs[r] < entries_;
+      }
+    ok &= staged_count_ + n <= write_ports_;
+    if (ok) [[likely]] {
+      // Stamp as we go, so two lanes with one address are caught too; the old
+      // stamps put back if any lane repeats an address.
+      uint64_t old[N];
+      bool repeat = false;
+      unsigned k = staged_count_;
+      for (int r = 0; r < N; ++r)
+        if ((mask >> r) & 1u) {
+          const size_t a = addrs[r];
+          old[r] = staged_at_[a];
+          repeat |= old[r] == cycle_;
+          staged_at_[a] = cycle_;
+          staged_addr_[k] = a;
+          staged_value_[k++] = values[r];
+        }
+      if (!repeat) [[likely]] {
+        staged_count_ = k;
+        writes_ += n;
+        return;
+      }
+      for (int r = N - 1; r >= 0; --r)  // backwards: a repeated address gets its first lane's old stamp
+        if ((mask >> r) & 1u) staged_at_[addrs[r]] = old[r];
+    }
+    for (int r = 0; r < N; ++r)  // one at a time, to fail where those writes would
+      if ((mask >> r) & 1u) write(addrs[r], values[r]);
   }
 
   // Debug and set-up access, no ports, not counted. peek: the value a read would
@@ -78,7 +146,7 @@ class Sram {
     if (addr >= entries_) fail_address("peek", addr);
     if (cycle_ != clock_->now)
       for (unsigned i = 0; i < staged_count_; ++i)
-        if (staged_[i].addr == addr) return staged_[i].value;
+        if (staged_addr_[i] == addr) return staged_value_[i];
     return data_[addr];
   }
   void preload(size_t addr, T value) {
@@ -102,11 +170,6 @@ class Sram {
   }
 
  private:
-  struct Staged {
-    size_t addr = 0;
-    T value{};
-  };
-
   // The first access of a cycle: writes staged in an earlier one land (the clock
   // only moves forward) and the port counts start again. One compare per access.
   void sync() {
@@ -114,7 +177,7 @@ class Sram {
       new_cycle();
   }
   [[gnu::noinline]] void new_cycle() {
-    for (unsigned i = 0; i < staged_count_; ++i) data_[staged_[i].addr] = std::move(staged_[i].value);
+    for (unsigned i = 0; i < staged_count_; ++i) data_[staged_addr_[i]] = std::move(staged_value_[i]);
     staged_count_ = 0;
     reads_now_ = 0;
     cycle_ = clock_->now;
@@ -136,8 +199,11 @@ class Sram {
   unsigned bits_per_entry_, read_ports_, write_ports_;
   uint64_t storage_bits_;
   std::vector<T> data_;
-  uint64_t cycle_ = UINT64_MAX;  // of the last access: staged_ and reads_now_ belong to it
-  std::vector<Staged> staged_;  // write_ports slots, staged_count_ in use (this cycle's writes)
+  uint64_t cycle_ = UINT64_MAX;  // of the last access: the staged writes and reads_now_ belong to it
+  std::vector<uint64_t> staged_at_;  // per entry: the cycle of its last staged write (UINT64_MAX: none)
+  // This cycle's writes, staged_count_ of write_ports slots: address and value.
+  std::vector<size_t> staged_addr_;
+  std::vector<T> staged_value_;
   unsigned staged_count_ = 0;
   unsigned reads_now_ = 0;
   uint64_t reads_ = 0, writes_ = 0;

@@ -418,6 +418,91 @@ TEST(Sram, ReadNChecksLikeReadsOneAtATime) {
   EXPECT_EQ(out[0], 99);
 }
 
+TEST(Sram, MaskedReadNReadsOnlyTheMaskedLanes) {
+  Clock clock;
+  Sram<int> s(clock, "t.m", 8, 16, 2, 1);
+  for (int a = 0; a < 8; ++a) s.preload(size_t(a), 10 + a);
+  const size_t addrs[4] = {1, 9, 3, 9};  // the unmasked lanes' addresses are never looked at
+  int out[4] = {-1, -1, -1, -1};
+  s.read_n(addrs, out, 0b0101u);
+  EXPECT_EQ(out[0], 11);
+  EXPECT_EQ(out[1], -1);
+  EXPECT_EQ(out[2], 13);
+  EXPECT_EQ(out[3], -1);
+  EXPECT_EQ(s.reads(), 2u);
+  s.read_n(addrs, out, 0u);  // no lane: no port
+  EXPECT_EQ(s.reads(), 2u);
+  EXPECT_PRED2(contains, error_of([&] { s.read_n(addrs, out, 0b0001u); }),
+               "read of address 1 at cycle 0 exceeds its 2 read ports");
+  ++clock.now;
+  EXPECT_PRED2(contains, error_of([&] { s.read_n(addrs, out, 0b0111u); }), "read address 9 at cycle 1 (entries 8)");
+  EXPECT_EQ(s.reads(), 3u);  // lane 0 was read, as read() would have
+}
+
+TEST(Sram, WriteNChecksLikeWritesOneAtATime) {
+  Clock clock;
+  Sram<int> s(clock, "t.w", 8, 16, 1, 4);
+  const size_t addrs[4] = {1, 2, 9, 3};
+  const int values[4] = {21, 22, 29, 23};
+  s.write_n(addrs, values, 0b1011u);  // lane 2 (address 9) masked off
+  EXPECT_EQ(s.writes(), 3u);
+  EXPECT_EQ(s.read(1), 0);  // lands next cycle
+  EXPECT_EQ(s.peek(2), 0);
+  ++clock.now;
+  EXPECT_EQ(s.peek(1), 21);
+  EXPECT_EQ(s.peek(2), 22);
+  EXPECT_EQ(s.peek(3), 23);
+  // The address error comes where write() would raise it, after lanes 0 and 1.
+  EXPECT_PRED2(contains, error_of([&] { s.write_n(addrs, values, 0b1111u); }),
+               "write address 9 at cycle 1 (entries 8)");
+  EXPECT_EQ(s.writes(), 5u);
+  EXPECT_PRED2(contains, error_of([&] { s.write(2, 0); }), "second write in one cycle to address 2");
+  s.write(4, 24);
+  const size_t more[2] = {5, 6};
+  const int mv[2] = {25, 26};
+  EXPECT_PRED2(contains, error_of([&] { s.write_n(more, mv, 0b11u); }),
+               "write of address 6 at cycle 1 exceeds its 4 write ports");
+  ++clock.now;
+  EXPECT_EQ(s.peek(5), 25);  // the lane before the failing one was written
+  EXPECT_EQ(s.peek(6), 0);
+  // Two lanes to one address, or one written earlier in the cycle: the second
+  // write fails and the first stands.
+  const size_t twice[3] = {7, 0, 7};
+  const int tv[3] = {37, 30, 38};
+  EXPECT_PRED2(contains, error_of([&] { s.write_n(twice, tv, 0b111u); }), "second write in one cycle to address 7");
+  EXPECT_PRED2(contains, error_of([&] { s.write(0, 1); }), "second write in one cycle to address 0");
+  ++clock.now;
+  EXPECT_EQ(s.peek(7), 37);
+  EXPECT_EQ(s.peek(0), 30);
+  s.write(7, 47);
+  const size_t again[2] = {6, 7};
+  EXPECT_PRED2(contains, error_of([&] { s.write_n(again, mv, 0b11u); }), "second write in one cycle to address 7");
+  EXPECT_NO_THROW(s.write(5, 55));  // the failed group's stamps were put back: only lane 0 (address 6) was staged
+  EXPECT_PRED2(contains, error_of([&] { s.write(6, 0); }), "second write in one cycle to address 6");
+  ++clock.now;
+  EXPECT_EQ(s.peek(6), 25);
+  EXPECT_EQ(s.peek(7), 47);
+  EXPECT_EQ(s.peek(5), 55);
+}
+
+TEST(Sram, WriteNRepeatedAddressInOneGroupLeavesNoStaleStamp) {
+  Clock clock;
+  Sram<int> s(clock, "t.r", 8, 16, 1, 4);
+  const size_t addrs[3] = {2, 3, 3};
+  const int values[3] = {1, 2, 3};
+  // The fast path stamps lanes 0..2, finds the repeat, puts the stamps back and
+  // replays: lanes 0 and 1 staged, lane 2 fails.
+  EXPECT_PRED2(contains, error_of([&] { s.write_n(addrs, values, 0b111u); }), "second write in one cycle to address 3");
+  EXPECT_EQ(s.writes(), 2u);
+  EXPECT_NO_THROW(s.write(4, 4));
+  ++clock.now;
+  EXPECT_EQ(s.peek(2), 1);
+  EXPECT_EQ(s.peek(3), 2);
+  EXPECT_EQ(s.peek(4), 4);
+  s.write_n(addrs, values, 0b011u);  // a new cycle: the same addresses again are fine
+  EXPECT_EQ(s.writes(), 5u);
+}
+
 TEST(Sram, PortsResetEachCycleAfterAnyAccess) {
   Clock clock;
   Sram<int> s(clock, "t.c", 4, 8, 1, 2);
