@@ -235,7 +235,8 @@ void InterpolateJK<P>::tick(sim::Fifo<ColumnGroup<P>>& in, sim::Fifo<SampleGroup
     beam_.drop();
   }
   draining_ = a.pos.plane_last;
-  beam_.push(in.pop());
+  beam_.push(a);  // straight from the input slot: one copy
+  in.drop();
   ++activity.busy;
 }
 
@@ -313,7 +314,8 @@ void Gradient<P>::tick(sim::Fifo<SampleGroup<P>>& in, sim::Fifo<GradientGroup<P>
       ++activity.blocked;
       return;
     }
-    beam1_.push(in.pop());
+    beam1_.push(above);  // straight from the input slot: one copy
+    in.drop();
   } else if (j == 0) {
     if (!beam1_.can_push() || !beam2_.can_push() || !beam1_.can_pop()) {
       ++activity.blocked;
@@ -321,7 +323,8 @@ void Gradient<P>::tick(sim::Fifo<SampleGroup<P>>& in, sim::Fifo<GradientGroup<P>
     }
     beam2_.push(BeamValues<P>{beam1_.front().value});
     beam1_.drop();
-    beam1_.push(in.pop());
+    beam1_.push(above);
+    in.drop();
   } else {
     if (!beam1_.can_push() || !beam2_.can_push() || !beam1_.can_pop() || !beam2_.can_pop() ||
         (holding_ && !out.can_push())) {
@@ -335,14 +338,20 @@ void Gradient<P>::tick(sim::Fifo<SampleGroup<P>>& in, sim::Fifo<GradientGroup<P>
       has_prev_ = true;
       prev_last_ = held_.centre.value[P - 1];
     }
-    held_.below = beam2_.pop();
-    held_.centre = centre;
+    held_.below = beam2_.front();
+    beam2_.drop();
+    // Held across cycles, so a copy; only what finish() reads.
+    held_.centre.pos = centre.pos;
+    held_.centre.value = centre.value;
+    held_.centre.grad_k = centre.grad_k;
+    if (colours_) held_.centre.colour = centre.colour;
     held_.above.value = above.value;
     holding_ = true;
     beam1_.drop();
     beam2_.push(BeamValues<P>{centre.value});
     const bool plane_last = above.pos.plane_last;
-    beam1_.push(in.pop());
+    beam1_.push(above);
+    in.drop();
     if (plane_last) drain_ = int(beam1_.capacity()) - 1;  // the groups of one beam in each FIFO
   }
   ++activity.busy;

@@ -135,7 +135,7 @@ class Gradient {
   sim::Fifo<BeamValues<P>> beam2_;
   int drain_ = 0;  // groups of the last two beams to discard (in one cycle)
   bool holding_ = false;
-  Held held_;              // valid while holding_
+  Held held_{};            // valid while holding_
   bool has_prev_ = false;  // the held group has a left neighbour in its beam:
   float prev_last_ = 0;    // its last lane's sample value
 };
