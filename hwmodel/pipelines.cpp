@@ -117,7 +117,7 @@ void Sequencer<P>::tick(sim::Fifo<ColumnGroup<P>>& out) {
 // ---- InterpolateI ---------------------------------------------------------
 
 template <int P>
-const ColumnGroup<P>& InterpolateI<P>::lerp_i(const ColumnGroup<P>& c, const ColumnGroup<P>* next) {
+inline const ColumnGroup<P>& InterpolateI<P>::lerp_i(const ColumnGroup<P>& c, const ColumnGroup<P>* next) {
   const float wi = plane_.of(frame_, c.pos.plane).wi;
   ColumnGroup<P>& o = lerped_;
   o.pos = c.pos;
@@ -181,7 +181,7 @@ InterpolateJK<P>::InterpolateJK(const sim::Clock& clock, const FrameSetup& frame
       beam_(clock, "interp.beam_fifo", size_t(groups) + 1, unsigned(32 * quantities * P)) {}
 
 template <int P>
-const SampleGroup<P>& InterpolateJK<P>::sample(const ColumnGroup<P>& lo, const ColumnGroup<P>& hi) {
+inline const SampleGroup<P>& InterpolateJK<P>::sample(const ColumnGroup<P>& lo, const ColumnGroup<P>& hi) {
   const PlaneGeometry& g = plane_.of(frame_, lo.pos.plane);
   SampleGroup<P>& s = sample_;
   s.pos = lo.pos;
@@ -250,7 +250,7 @@ Gradient<P>::Gradient(const sim::Clock& clock, const FrameSetup& frame, int grou
       beam2_(clock, "gradient.beam_fifo2", size_t(groups) + 1, unsigned(64 * P)) {}
 
 template <int P>
-const GradientGroup<P>& Gradient<P>::finish(float left, float right) {
+inline const GradientGroup<P>& Gradient<P>::finish(float left, float right) {
   const SampleGroup<P>& c = held_.centre;
   GradientGroup<P>& o = finished_;
   o.pos = c.pos;
@@ -274,7 +274,7 @@ const GradientGroup<P>& Gradient<P>::finish(float left, float right) {
 // groups before and after it; a missing one belongs to a halo column, whose
 // gradient is never used (the group's own edge value stands in).
 template <int P>
-void Gradient<P>::emit(sim::Fifo<GradientGroup<P>>& out, const float* next_first) {
+inline void Gradient<P>::emit(sim::Fifo<GradientGroup<P>>& out, const float* next_first) {
   const auto& v = held_.centre.value;
   out.push(finish(has_prev_ ? prev_last_ : v[0], next_first ? *next_first : v[P - 1]));
   holding_ = false;
@@ -390,11 +390,10 @@ void Shader<P>::tick(sim::Fifo<GradientGroup<P>>& in, sim::Fifo<ShadedGroup<P>>&
   const int q1 = v >= pg.v_lo && v <= pg.v_hi
                      ? int(std::min({int64_t(P), lanes_from(int64_t(pg.u_hi) + pg.shift_i + 1), lanes_from(sec.out_hi)}))
                      : 0;
-  const bool cropped = frame_.crop || !frame_.clips.empty();  // else every sample's visibility is 1
+  if (q0 < q1) o.valid = (~0u >> (32 - q1)) & (~0u << q0);  // lanes q0 .. q1-1
   uint64_t classified = 0;
   for (int q = q0; q < q1; ++q) {
-    o.valid |= 1u << q;
-    const float w = cropped ? ops::visibility(frame_, pg.pos_i(col0 + q - pg.shift_i), pg.pos_j(v), pg.pos_k) : 1.0f;
+    const float w = cropped_ ? ops::visibility(frame_, pg.pos_i(col0 + q - pg.shift_i), pg.pos_j(v), pg.pos_k) : 1.0f;
     o.weight[size_t(q)] = w;
     if (!alpha_ || w == 0.0f) continue;
     arith::Rgba c =

@@ -72,7 +72,9 @@ class InterpolateI {
   std::optional<sim::StallInjector> stalls;
 
  private:
-  const ColumnGroup<P>& lerp_i(const ColumnGroup<P>& c, const ColumnGroup<P>* next);
+  // Inlined (as sample, finish and emit): called once per busy cycle, and a call
+  // saving and restoring every register costs more than its loop overhead.
+  [[gnu::always_inline]] const ColumnGroup<P>& lerp_i(const ColumnGroup<P>& c, const ColumnGroup<P>* next);
   const sim::Clock& clock_;
   const FrameSetup& frame_;
   int latency_, nq_;
@@ -94,7 +96,7 @@ class InterpolateJK {
   std::optional<sim::StallInjector> stalls;
 
  private:
-  const SampleGroup<P>& sample(const ColumnGroup<P>& lo, const ColumnGroup<P>& hi);
+  [[gnu::always_inline]] const SampleGroup<P>& sample(const ColumnGroup<P>& lo, const ColumnGroup<P>& hi);
   const sim::Clock& clock_;
   const FrameSetup& frame_;
   int latency_, nq_;
@@ -124,8 +126,8 @@ class Gradient {
     SampleGroup<P> centre;
   };
   // `left`, `right`: the sample values beside lanes 0 and P-1 (over the ring).
-  const GradientGroup<P>& finish(float left, float right);
-  void emit(sim::Fifo<GradientGroup<P>>& out, const float* next_first);
+  [[gnu::always_inline]] const GradientGroup<P>& finish(float left, float right);
+  [[gnu::always_inline]] void emit(sim::Fifo<GradientGroup<P>>& out, const float* next_first);
   const sim::Clock& clock_;
   const FrameSetup& frame_;
   int latency_;
@@ -149,7 +151,8 @@ class Shader {
  public:
   Shader(const sim::Clock& clock, const FrameSetup& frame, const std::vector<Section>& sections, int latency)
       : clock_(clock), frame_(frame), sections_(sections), latency_(latency),
-        alpha_(ops::alpha_mode(frame.mode) && frame.order != ClassifyOrder::Preintegrated) {}
+        alpha_(ops::alpha_mode(frame.mode) && frame.order != ClassifyOrder::Preintegrated),
+        cropped_(frame.crop || !frame.clips.empty()) {}
   // Flattened: the per-sample operations (golden/sample_ops.h) inline into the lane loop.
   [[gnu::flatten]] void tick(sim::Fifo<GradientGroup<P>>& in, sim::Fifo<ShadedGroup<P>>& out);
   Activity activity;
@@ -161,7 +164,8 @@ class Shader {
   const FrameSetup& frame_;
   const std::vector<Section>& sections_;
   int latency_;
-  bool alpha_;  // classified and shaded here (preintegration shades in the compositor)
+  bool alpha_;    // classified and shaded here (preintegration shades in the compositor)
+  bool cropped_;  // crop or clip planes; else every sample's visibility is 1
   PlaneRegisters plane_;
 };
 
