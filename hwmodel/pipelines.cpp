@@ -397,7 +397,7 @@ void Shader<P>::tick(sim::Fifo<GradientGroup<P>>& in, sim::Fifo<ShadedGroup<P>>&
     o.weight[size_t(q)] = w;
     if (!alpha_ || w == 0.0f) continue;
     arith::Rgba c =
-        frame_.order == ClassifyOrder::Post ? ops::classify_post(frame_, g.value[size_t(q)]) : g.colour[size_t(q)];
+        post_ ? ops::classify_post(frame_, g.value[size_t(q)]) : g.colour[size_t(q)];
     // The hardware shades every such sample; the host skips the arithmetic for
     // the golden's transparent black ones: shading them gives zeros, and a zero
     // colour composites to no change (as the golden, which skips them).

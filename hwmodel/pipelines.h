@@ -152,7 +152,7 @@ class Shader {
   Shader(const sim::Clock& clock, const FrameSetup& frame, const std::vector<Section>& sections, int latency)
       : clock_(clock), frame_(frame), sections_(sections), latency_(latency),
         alpha_(ops::alpha_mode(frame.mode) && frame.order != ClassifyOrder::Preintegrated),
-        cropped_(frame.crop || !frame.clips.empty()) {}
+        cropped_(frame.crop || !frame.clips.empty()), post_(frame.order == ClassifyOrder::Post) {}
   // Flattened: the per-sample operations (golden/sample_ops.h) inline into the lane loop.
   [[gnu::flatten]] void tick(sim::Fifo<GradientGroup<P>>& in, sim::Fifo<ShadedGroup<P>>& out);
   Activity activity;
@@ -166,6 +166,7 @@ class Shader {
   int latency_;
   bool alpha_;    // classified and shaded here (preintegration shades in the compositor)
   bool cropped_;  // crop or clip planes; else every sample's visibility is 1
+  bool post_;     // post-classification (else the colours come classified)
   PlaneRegisters plane_;
 };
 
