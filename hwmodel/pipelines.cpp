@@ -117,7 +117,7 @@ void Sequencer<P>::tick(sim::Fifo<ColumnGroup<P>>& out) {
 // ---- InterpolateI ---------------------------------------------------------
 
 template <int P>
-const ColumnGroup<P>& InterpolateI<P>::lerp_i(const ColumnGroup<P>& c, const ColumnGroup<P>* next) {
+inline const ColumnGroup<P>& InterpolateI<P>::lerp_i(const ColumnGroup<P>& c, const ColumnGroup<P>* next) {
   const float wi = plane_.of(frame_, c.pos.plane).wi;
   ColumnGroup<P>& o = lerped_;
   o.pos = c.pos;
@@ -181,7 +181,7 @@ InterpolateJK<P>::InterpolateJK(const sim::Clock& clock, const FrameSetup& frame
       beam_(clock, "interp.beam_fifo", size_t(groups) + 1, unsigned(32 * quantities * P)) {}
 
 template <int P>
-const SampleGroup<P>& InterpolateJK<P>::sample(const ColumnGroup<P>& lo, const ColumnGroup<P>& hi) {
+inline const SampleGroup<P>& InterpolateJK<P>::sample(const ColumnGroup<P>& lo, const ColumnGroup<P>& hi) {
   const PlaneGeometry& g = plane_.of(frame_, lo.pos.plane);
   SampleGroup<P>& s = sample_;
   s.pos = lo.pos;
@@ -235,7 +235,8 @@ void InterpolateJK<P>::tick(sim::Fifo<ColumnGroup<P>>& in, sim::Fifo<SampleGroup
     beam_.drop();
   }
   draining_ = a.pos.plane_last;
-  beam_.push(in.pop());
+  beam_.push(a);  // straight from the input slot: one copy
+  in.drop();
   ++activity.busy;
 }
 
@@ -249,7 +250,7 @@ Gradient<P>::Gradient(const sim::Clock& clock, const FrameSetup& frame, int grou
       beam2_(clock, "gradient.beam_fifo2", size_t(groups) + 1, unsigned(64 * P)) {}
 
 template <int P>
-const GradientGroup<P>& Gradient<P>::finish(float left, float right) {
+inline const GradientGroup<P>& Gradient<P>::finish(float left, float right) {
   const SampleGroup<P>& c = held_.centre;
   GradientGroup<P>& o = finished_;
   o.pos = c.pos;
@@ -273,7 +274,7 @@ const GradientGroup<P>& Gradient<P>::finish(float left, float right) {
 // groups before and after it; a missing one belongs to a halo column, whose
 // gradient is never used (the group's own edge value stands in).
 template <int P>
-void Gradient<P>::emit(sim::Fifo<GradientGroup<P>>& out, const float* next_first) {
+inline void Gradient<P>::emit(sim::Fifo<GradientGroup<P>>& out, const float* next_first) {
   const auto& v = held_.centre.value;
   out.push(finish(has_prev_ ? prev_last_ : v[0], next_first ? *next_first : v[P - 1]));
   holding_ = false;
@@ -313,7 +314,8 @@ void Gradient<P>::tick(sim::Fifo<SampleGroup<P>>& in, sim::Fifo<GradientGroup<P>
       ++activity.blocked;
       return;
     }
-    beam1_.push(in.pop());
+    beam1_.push(above);  // straight from the input slot: one copy
+    in.drop();
   } else if (j == 0) {
     if (!beam1_.can_push() || !beam2_.can_push() || !beam1_.can_pop()) {
       ++activity.blocked;
@@ -321,7 +323,8 @@ void Gradient<P>::tick(sim::Fifo<SampleGroup<P>>& in, sim::Fifo<GradientGroup<P>
     }
     beam2_.push(BeamValues<P>{beam1_.front().value});
     beam1_.drop();
-    beam1_.push(in.pop());
+    beam1_.push(above);
+    in.drop();
   } else {
     if (!beam1_.can_push() || !beam2_.can_push() || !beam1_.can_pop() || !beam2_.can_pop() ||
         (holding_ && !out.can_push())) {
@@ -335,14 +338,20 @@ void Gradient<P>::tick(sim::Fifo<SampleGroup<P>>& in, sim::Fifo<GradientGroup<P>
       has_prev_ = true;
       prev_last_ = held_.centre.value[P - 1];
     }
-    held_.below = beam2_.pop();
-    held_.centre = centre;
+    held_.below = beam2_.front();
+    beam2_.drop();
+    // Held across cycles, so a copy; only what finish() reads.
+    held_.centre.pos = centre.pos;
+    held_.centre.value = centre.value;
+    held_.centre.grad_k = centre.grad_k;
+    if (colours_) held_.centre.colour = centre.colour;
     held_.above.value = above.value;
     holding_ = true;
     beam1_.drop();
     beam2_.push(BeamValues<P>{centre.value});
     const bool plane_last = above.pos.plane_last;
-    beam1_.push(in.pop());
+    beam1_.push(above);
+    in.drop();
     if (plane_last) drain_ = int(beam1_.capacity()) - 1;  // the groups of one beam in each FIFO
   }
   ++activity.busy;
@@ -381,15 +390,14 @@ void Shader<P>::tick(sim::Fifo<GradientGroup<P>>& in, sim::Fifo<ShadedGroup<P>>&
   const int q1 = v >= pg.v_lo && v <= pg.v_hi
                      ? int(std::min({int64_t(P), lanes_from(int64_t(pg.u_hi) + pg.shift_i + 1), lanes_from(sec.out_hi)}))
                      : 0;
-  const bool cropped = frame_.crop || !frame_.clips.empty();  // else every sample's visibility is 1
+  if (q0 < q1) o.valid = (~0u >> (32 - q1)) & (~0u << q0);  // lanes q0 .. q1-1
   uint64_t classified = 0;
   for (int q = q0; q < q1; ++q) {
-    o.valid |= 1u << q;
-    const float w = cropped ? ops::visibility(frame_, pg.pos_i(col0 + q - pg.shift_i), pg.pos_j(v), pg.pos_k) : 1.0f;
+    const float w = cropped_ ? ops::visibility(frame_, pg.pos_i(col0 + q - pg.shift_i), pg.pos_j(v), pg.pos_k) : 1.0f;
     o.weight[size_t(q)] = w;
     if (!alpha_ || w == 0.0f) continue;
     arith::Rgba c =
-        frame_.order == ClassifyOrder::Post ? ops::classify_post(frame_, g.value[size_t(q)]) : g.colour[size_t(q)];
+        post_ ? ops::classify_post(frame_, g.value[size_t(q)]) : g.colour[size_t(q)];
     // The hardware shades every such sample; the host skips the arithmetic for
     // the golden's transparent black ones: shading them gives zeros, and a zero
     // colour composites to no change (as the golden, which skips them).
