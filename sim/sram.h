@@ -63,29 +63,6 @@ class Sram {
     reads_ += N;
     for (int r = 0; r < N; ++r) out[r] = data_[addrs[r]];
   }
-  // read_n of the lanes r with bit r of `mask` set (out[r] of the others is
-  // left alone): the same as their read() calls in lane order.
-  template <int N>
-  void read_n(const size_t (&addrs)[N], T (&out)[N], uint32_t mask) {
-    static_assert(N <= 32);
-    sync();
-    unsigned n = 0;
-    bool ok = true;
-    for (int r = 0; r < N; ++r)
-      if ((mask >> r) & 1u) {
-        ++n;
-        ok &= addrs[r] < entries_;
-      }
-    if (!ok || reads_now_ + n > read_ports_) [[unlikely]] {
-      for (int r = 0; r < N; ++r)
-        if ((mask >> r) & 1u) out[r] = read(addrs[r]);
-      return;
-    }
-    reads_now_ += n;
-    reads_ += n;
-    for (int r = 0; r < N; ++r)
-      if ((mask >> r) & 1u) out[r] = data_[addrs[r]];
-  }
 
   void write(size_t addr, T value) {
     sync();
@@ -96,48 +73,6 @@ class Sram {
     staged_addr_[staged_count_] = addr;
     staged_value_[staged_count_++] = std::move(value);
     ++writes_;
-  }
-
-  // write() of values[r] to addrs[r] for the lanes r with bit r of `mask` set,
-  // in lane order: the same checks, counts and errors as those calls, with one
-  // port compare for all of them.
-  template <int N>
-  void write_n(const size_t (&addrs)[N], const T (&values)[N], uint32_t mask) {
-    static_assert(N <= 32);
-    sync();
-    unsigned n = 0;
-    bool ok = true;
-    for (int r = 0; r < N; ++r)
-      if ((mask >> r) & 1u) {
-        ++n;
-        ok &= addrs[r] < entries_;
-      }
-    ok &= staged_count_ + n <= write_ports_;
-    if (ok) [[likely]] {
-      // Stamp as we go, so two lanes with one address are caught too; the old
-      // stamps put back if any lane repeats an address.
-      uint64_t old[N];
-      bool repeat = false;
-      unsigned k = staged_count_;
-      for (int r = 0; r < N; ++r)
-        if ((mask >> r) & 1u) {
-          const size_t a = addrs[r];
-          old[r] = staged_at_[a];
-          repeat |= old[r] == cycle_;
-          staged_at_[a] = cycle_;
-          staged_addr_[k] = a;
-          staged_value_[k++] = values[r];
-        }
-      if (!repeat) [[likely]] {
-        staged_count_ = k;
-        writes_ += n;
-        return;
-      }
-      for (int r = N - 1; r >= 0; --r)  // backwards: a repeated address gets its first lane's old stamp
-        if ((mask >> r) & 1u) staged_at_[addrs[r]] = old[r];
-    }
-    for (int r = 0; r < N; ++r)  // one at a time, to fail where those writes would
-      if ((mask >> r) & 1u) write(addrs[r], values[r]);
   }
 
   // Debug and set-up access, no ports, not counted. peek: the value a read would
