@@ -20,13 +20,23 @@
 
 namespace vpsim::test {
 
-// A scratch directory for the running test, unique to this process too, so
-// two test runs at once (two worktrees, ctest -j) never share one.
-inline std::filesystem::path test_scratch_dir(const std::string& prefix) {
-  return std::filesystem::temp_directory_path() /
-         (prefix + std::to_string(::getpid()) + "_" +
-          ::testing::UnitTest::GetInstance()->current_test_info()->name());
-}
+// A fixture with a scratch directory `dir_` for each test, unique to this
+// process too, so two test runs at once (two worktrees, ctest -j) never share
+// one. Kept after a failure, for a look at what the command wrote.
+class ScratchDirTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    dir_ = std::filesystem::temp_directory_path() /
+           ("vpsim_" + std::string(info->test_suite_name()) + "_" + std::to_string(::getpid()) + "_" + info->name());
+    std::filesystem::remove_all(dir_);
+    std::filesystem::create_directories(dir_);
+  }
+  void TearDown() override {
+    if (!HasFailure()) std::filesystem::remove_all(dir_);
+  }
+  std::filesystem::path dir_;
+};
 
 inline std::string slurp(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);

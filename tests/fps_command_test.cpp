@@ -24,7 +24,6 @@ namespace fs = std::filesystem;
 using Result = vpsim::test::CommandResult;
 
 using vpsim::test::slurp;
-using vpsim::test::test_scratch_dir;
 
 void spit(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
 
@@ -84,16 +83,7 @@ double stats_cycles(const fs::path& stats_json) {
   return nlohmann::json::parse(slurp(stats_json))["summary"]["cycles"]["value"].get<double>();
 }
 
-class FpsCommand : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = test_scratch_dir("vpsim_fps_");
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
-};
+class FpsCommand : public vpsim::test::ScratchDirTest {};
 
 constexpr const char* kVolume = "--volume 'builtin:sphere?n=24'";
 const std::vector<std::string> kDefaultEntries = {"vp500",       "vp500-s2",    "vp500-p8",     "vp500-ideal",

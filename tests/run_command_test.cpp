@@ -19,20 +19,10 @@ namespace fs = std::filesystem;
 using Result = vpsim::test::CommandResult;
 
 using vpsim::test::slurp;
-using vpsim::test::test_scratch_dir;
 
 Result vpsim(const std::string& args, const fs::path& dir) { return vpsim::test::vpsim_command(args, dir); }
 
-class RunCommand : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = test_scratch_dir("vpsim_run_");
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  fs::path dir_;
-};
+class RunCommand : public vpsim::test::ScratchDirTest {};
 
 constexpr const char* kTiny = "--volume 'builtin:marschner-lobb?dims=20x17x15&bits=12' -p view.width=48 -p view.height=48";
 

@@ -37,19 +37,9 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 using vpsim::test::slurp;
-using vpsim::test::test_scratch_dir;
 
-class Traces : public ::testing::Test {
+class Traces : public vpsim::test::ScratchDirTest {
  protected:
-  void SetUp() override {
-    dir_ = test_scratch_dir("vpsim_traces_");
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override {
-    if (!HasFailure()) fs::remove_all(dir_);
-  }
-
   struct Run {
     hw::ChipResult result;
     std::string notes;
@@ -79,7 +69,6 @@ class Traces : public ::testing::Test {
     r.notes = notes.str();
     return r;
   }
-  fs::path dir_;
 };
 
 // ------------------------------------------------------------------ VCD
