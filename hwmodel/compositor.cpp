@@ -59,6 +59,7 @@ Compositor<P>::Compositor(const sim::Clock& clock, const FrameSetup& frame, cons
                       "the section memory holds " + std::to_string(config.section_memory_states) +
                           " ray states; this frame needs " + std::to_string(section_memory_needed) +
                           " (" + std::to_string(section_memory_needed * kStateBits / 8) + " bytes)");
+  section_memory_.resize(section_memory_needed);
 }
 
 // The rays of plane `plane` in section `section`: the section's output columns
@@ -119,8 +120,10 @@ void Compositor<P>::move(int budget) {
     const uint64_t t = tag(op.u, op.v);
     VPSIM_CHECK(tags_[s] == 0 || tags_[s] == t);
     if (op.move == Move::Fill) {
-      VPSIM_CHECK(tags_[s] == 0 && section_head_ < section_memory_.size());
-      states_.write(s, section_memory_[section_head_++]);
+      VPSIM_CHECK(tags_[s] == 0 && section_held_ > 0);
+      states_.write(s, section_memory_[section_head_]);
+      section_head_ = section_entry(1);
+      --section_held_;
       written_at_[s] = clock_.now;
       tags_[s] = t;
       ++filled;
@@ -132,9 +135,9 @@ void Compositor<P>::move(int budget) {
       }
       tags_[s] = 0;
       if (op.move == Move::Spill) {
-        section_memory_.push_back(r);
-        section_memory_peak = std::max<uint64_t>(section_memory_peak, section_memory_.size() - section_head_);
-        VPSIM_CHECK(section_memory_peak <= section_memory_needed);
+        section_memory_peak = std::max<uint64_t>(section_memory_peak, ++section_held_);
+        VPSIM_CHECK(section_memory_peak <= section_memory_needed);  // so the ring has room
+        section_memory_[section_entry(section_held_ - 1)] = r;
         ++spilled;
       } else if (op.u >= 0 && op.u < base_.width && op.v >= 0 && op.v < base_.height) {
         base_.pixels[size_t(op.v) * size_t(base_.width) + size_t(op.u)] = ops::finish_ray(frame_, r);
@@ -146,10 +149,6 @@ void Compositor<P>::move(int budget) {
     --pending_[s];
     ++moves;
     ++next_op_;
-  }
-  if (section_head_ == section_memory_.size() && section_head_ > 0) {  // all read back: reuse the storage
-    section_memory_.clear();
-    section_head_ = 0;
   }
 }
 
@@ -236,7 +235,7 @@ void Compositor<P>::tick(sim::Fifo<ShadedGroup<P>>& in) {
   else
     port_bits_ = 0;  // the mover idles
   if (finishing_ && next_op_ == ops_.size()) {
-    VPSIM_CHECK(section_head_ == section_memory_.size());  // every spilled ray was read back
+    VPSIM_CHECK(section_held_ == 0);  // every spilled ray was read back
     finished_ = true;
   }
 }

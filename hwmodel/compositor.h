@@ -104,6 +104,11 @@ class Compositor {
   [[gnu::noinline]] void mark_written(const ShadedGroup<P>& g, const Lanes& l);
   [[gnu::cold, gnu::noinline]] void claim(size_t s, uint64_t t);
   [[noreturn, gnu::cold, gnu::noinline]] static void bad_group(const GroupPos& pos);
+  // The ring's entry i states after the oldest (i <= its size).
+  size_t section_entry(size_t i) const {
+    const size_t k = section_head_ + i;
+    return k < section_memory_.size() ? k : k - section_memory_.size();
+  }
   size_t slot(int u, int v) const { return size_t(wrap(v, ch_)) * size_t(cw_) + size_t(wrap(u, cw_)); }
   // x mod m in [0, m) (m > 0), without a division when x is within one m of it.
   static int wrap(int x, int m) {
@@ -148,8 +153,10 @@ class Compositor {
   // mover's own writes set it; the lanes' only where the mover can meet them
   // (mark_written).
   std::vector<uint64_t> written_at_;
-  std::vector<ops::RayState> section_memory_;  // off chip: a FIFO
-  size_t section_head_ = 0;
+  // Off chip, a FIFO: a ring of section_memory_needed states (the most it
+  // ever holds), so a frame's spills reuse its space.
+  std::vector<ops::RayState> section_memory_;
+  size_t section_head_ = 0, section_held_ = 0;  // the oldest state, and how many
   Image base_;
   std::vector<Op> ops_;  // the mover's queue
   size_t next_op_ = 0;
