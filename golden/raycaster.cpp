@@ -140,6 +140,7 @@ BandStats render_band(const Sampler& s, int v0, int v1, Image& out) {
   auto ring_row = [&](int v) { return ring.data() + size_t(((v % 3) + 3) % 3) * size_t(width + 2) + 1; };
   BandStats st;
   const bool reverse = f.mode == CompositeMode::BackToFront;
+  const ops::Blend blend = ops::blend_of(f);
   const bool gradient = s.needs_gradient();
 
   for (int n = 0; n < f.planes; ++n) {
@@ -191,7 +192,7 @@ BandStats render_band(const Sampler& s, int v0, int v1, Image& out) {
           grad = ring_needed ? s.gradient(g, u, v, row[u - 1], row[u + 1], below[u], above[u])
                              : s.gradient(g, u, v, 0, 0, 0, 0);
         }
-        ops::composite(f, r, ops::modulate_and_shade(f, c, grad), w);
+        ops::composite(blend, r, ops::modulate_and_shade(f, c, grad), w);
       }
     }
   }

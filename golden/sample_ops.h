@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "arith.h"
@@ -109,14 +110,29 @@ inline void accumulate_value(const FrameSetup& f, RayState& r, float s) {
   r.any = true;
 }
 
+// How a frame's samples blend into their rays, read from the frame once, so
+// a loop over samples keeps it in registers instead of reloading the frame's.
+struct Blend {
+  bool back_to_front = false;
+  // Early termination's opacity; NaN when off (no opacity compares >= NaN),
+  // so the per-sample test is one compare.
+  float termination = std::numeric_limits<float>::quiet_NaN();
+};
+inline Blend blend_of(const FrameSetup& f) {
+  Blend b;
+  b.back_to_front = f.mode == CompositeMode::BackToFront;
+  if (f.early_termination > 0.0f) b.termination = f.early_termination;
+  return b;
+}
+
 // A shaded sample (before its clip weight) into the ray's colour.
-inline void composite(const FrameSetup& f, RayState& r, Rgba c, float weight) {
+inline void composite(const Blend& b, RayState& r, Rgba c, float weight) {
   if (weight != 1.0f) c = arith::scale_rgba(c, weight);
-  if (f.mode == CompositeMode::BackToFront) {
+  if (b.back_to_front) {
     arith::composite_back_to_front(r.acc, c);
   } else {
     arith::composite_front_to_back(r.acc, c);
-    if (f.early_termination > 0.0f && r.acc.a >= f.early_termination) r.done = true;
+    if (r.acc.a >= b.termination) r.done = true;
   }
 }
 

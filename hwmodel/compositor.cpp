@@ -19,6 +19,7 @@ Compositor<P>::Compositor(const sim::Clock& clock, const FrameSetup& frame, cons
       kind_(!ops::alpha_mode(frame.mode)                          ? Kind::Value
             : frame.order == ClassifyOrder::Preintegrated ? Kind::Preintegrated
                                                           : Kind::Alpha),
+      blend_(ops::blend_of(frame)),
       states_(clock, "compositor.ray_states",
               [&] {  // Cw x Ch entries; sets cw_ and ch_, declared (and initialised) before states_
                 int widest = 1;
@@ -182,7 +183,7 @@ bool Compositor<P>::ready(const ShadedGroup<P>& g, const Lanes& l) const {
 // operands that arrived through the pipeline; K is the frame's path through them.
 template <int P>
 template <typename Compositor<P>::Kind K>
-inline void Compositor<P>::update(ops::RayState& r, const ShadedGroup<P>& g, int q) const {
+inline void Compositor<P>::update(ops::RayState& r, const ShadedGroup<P>& g, int q, const ops::Blend& blend) const {
   const float value = g.value[size_t(q)];
   const float previous = r.previous;
   const bool had_previous = r.has_previous;
@@ -199,7 +200,7 @@ inline void Compositor<P>::update(ops::RayState& r, const ShadedGroup<P>& g, int
       c = ops::modulate_and_shade(frame_, ops::classify_preintegrated(frame_, previous, value),
                                   g.gradient[size_t(q)]);
     }
-    ops::composite(frame_, r, c, w);
+    ops::composite(blend, r, c, w);
   }
 }
 
@@ -255,22 +256,22 @@ void Compositor<P>::composite(const ShadedGroup<P>& g, const Lanes& l) {
 template <int P>
 template <typename Compositor<P>::Kind K>
 void Compositor<P>::composite_lanes(const ShadedGroup<P>& g, const Lanes& l) {
-  uint64_t read = 0, wrote = 0;  // counted here, so the stores stay out of the loop
+  // Copies, so the lanes keep them in registers (the SRAM's stores could alias the originals).
+  const uint32_t valid = g.valid;
+  const ops::Blend blend = blend_;
 #pragma GCC unroll 16  // P lanes: constant offsets into the group and the tables
   for (int q = 0; q < P; ++q) {
-    if (!((g.valid >> q) & 1u)) continue;
+    if (!((valid >> q) & 1u)) continue;
     const size_t s = l.row + l.column[q];
     const uint64_t t = l.tag + (uint64_t(q) << 32);
     if (tags_[s] != t) claim(s, t);
     ops::RayState r = states_.read(s);
-    ++read;
+    ++samples;
     if (r.done) continue;
-    update<K>(r, g, q);
+    update<K>(r, g, q, blend);
     states_.write(s, r);
-    ++wrote;
+    ++composites;
   }
-  samples += read;
-  composites += wrote;
 }
 
 // Called when the section's last group has queued the finishes of its rays,

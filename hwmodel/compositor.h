@@ -124,7 +124,8 @@ class Compositor {
   static uint64_t tag(int u, int v) { return uint64_t(uint32_t(u + (1 << 30))) << 32 | uint32_t(v + (1 << 30)); }
   // Inlined, so the ray state stays in registers from the SRAM read to the write.
   template <Kind K>
-  [[gnu::always_inline]] inline void update(ops::RayState& r, const ShadedGroup<P>& g, int q) const;
+  [[gnu::always_inline]] inline void update(ops::RayState& r, const ShadedGroup<P>& g, int q,
+                                            const ops::Blend& blend) const;
 
   const sim::Clock& clock_;
   const FrameSetup& frame_;
@@ -133,6 +134,7 @@ class Compositor {
   CompositorConfig config_;
   int cw_ = 1, ch_ = 1;
   Kind kind_;
+  ops::Blend blend_;
   PlaneRegisters registers_;
   // The plane's ray of lane 0 of group 0 at beam 0; per lane of the section
   // (group * P + lane) the column of its ray's entries; the last beam's row
