@@ -1,6 +1,7 @@
 #include "hwmodel/voxel_memory/voxel_memory.h"
 
 #include <algorithm>
+#include <bit>
 #include <cstring>
 
 #include "golden/errors.h"
@@ -85,14 +86,16 @@ void VoxelMemory::tick() {
   // Per module: take at most one request into the queue, then run its cycles from
   // its wake-up on (a sleeping module issues nothing before `wake`). Busy counts the
   // state after delivery: deliver() takes back the cycles of modules it empties.
-  uint64_t due = kNever;  // the earliest last beat of a module's oldest read
+  // Locals: the calls below could write any member, so the compiler would reload them.
+  uint64_t ready = 0;  // bit m: module m's oldest read has its last beat
   Module* const mods = modules_.data();
-  const unsigned count = unsigned(modules_.size());
+  const unsigned count = unsigned(modules_.size()), depth = config_.queue_depth;
+  const uint64_t start = mem_now_;
   for (unsigned m = 0; m < count; ++m) {
     Module& mod = mods[m];
-    if (mod.q_count < config_.queue_depth && mod.requests->can_pop()) accept(m);
-    for (uint64_t t = std::max(mod.wake, mem_now_); t < end; t = std::max(t + 1, mod.wake)) module_cycle(mod, t);
-    due = std::min(due, mod.next_done);
+    if (mod.q_count < depth && mod.requests->can_pop()) accept(m);
+    for (uint64_t t = std::max(mod.wake, start); t < end; t = std::max(t + 1, mod.wake)) module_cycle(mod, t);
+    ready |= mod.next_done < end ? uint64_t(1) << m : 0;
     mod.n.busy += (mod.q_count | mod.r_count) != 0;
   }
   mem_now_ = end;
@@ -102,7 +105,7 @@ void VoxelMemory::tick() {
   if (!stalled) {
     const unsigned first = rr_;
     rr_ = rr_ + 1 == count ? 0 : rr_ + 1;
-    if (due < mem_now_) deliver(first);
+    if (ready) deliver(first, ready);
   }
 }
 
@@ -265,23 +268,30 @@ void VoxelMemory::respond(Module& mod, uint64_t tag, uint32_t burst, uint64_t ac
 }
 
 // Modules take turns being first (`first`), so a nearly full response FIFO starves
-// none of them.
-void VoxelMemory::deliver(unsigned first) {
-  const unsigned count = unsigned(modules_.size());
-  unsigned m = first;
-  for (unsigned i = 0; i < count; ++i, m = m + 1 == count ? 0 : m + 1) {
-    Module& mod = modules_[m];
-    while (mod.next_done < mem_now_ && response_.can_push()) {
-      const InFlight& f = mod.ret[mod.r_head];
-      respond(mod, f.tag, f.burst, f.accepted);
-      if (++mod.r_head == config_.return_depth) mod.r_head = 0;
-      mod.next_done = mod.r_count > 1 ? mod.ret[mod.r_head].done : kNever;
-      // The oldest request's READ waits only when every return slot is taken (its
-      // module_cycle() leaves it out of the wake-up): now one is free.
-      if (mod.r_count-- == config_.return_depth) mod.wake = 0;
-      mod.n.busy -= (mod.q_count | mod.r_count) == 0;  // idle at the end of this cycle after all
-    }
+// none of them. Only the modules in `ready` have a burst due: walking the mask from
+// `first` up, then below it, spares a data-dependent test per module.
+void VoxelMemory::deliver(unsigned first, uint64_t ready) {
+  const uint64_t from_first = ready & (~uint64_t(0) << first);
+  for (uint64_t bits : {from_first, ready ^ from_first})
+    for (; bits; bits &= bits - 1)
+      if (!drain(modules_[unsigned(std::countr_zero(bits))])) return;
+}
+
+// Delivers the module's bursts whose last beat has arrived while the response FIFO
+// has room; false once it is full.
+bool VoxelMemory::drain(Module& mod) {
+  while (mod.next_done < mem_now_) {
+    if (!response_.can_push()) return false;
+    const InFlight& f = mod.ret[mod.r_head];
+    respond(mod, f.tag, f.burst, f.accepted);
+    if (++mod.r_head == config_.return_depth) mod.r_head = 0;
+    mod.next_done = mod.r_count > 1 ? mod.ret[mod.r_head].done : kNever;
+    // The oldest request's READ waits only when every return slot is taken (its
+    // module_cycle() leaves it out of the wake-up): now one is free.
+    if (mod.r_count-- == config_.return_depth) mod.wake = 0;
+    mod.n.busy -= (mod.q_count | mod.r_count) == 0;  // idle at the end of this cycle after all
   }
+  return true;
 }
 
 // Ideal memory: a request accepted in cycle t is answered in t (visible in t+1), one

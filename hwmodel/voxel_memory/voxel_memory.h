@@ -146,7 +146,8 @@ class VoxelMemory {
   void refresh_step(Module& mod, uint64_t now);
   void precharge(Module& mod, Bank& b, uint64_t now);
   uint64_t first_chance(const Module& mod) const;
-  void deliver(unsigned first);
+  void deliver(unsigned first, uint64_t ready);
+  bool drain(Module& mod);
   void tick_ideal(bool stalled);
   void respond(Module& mod, uint64_t tag, uint32_t burst, uint64_t accepted);
 
