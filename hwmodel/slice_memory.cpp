@@ -76,7 +76,6 @@ SliceLoader::SliceLoader(const sim::Clock& clock, const FrameSetup& frame, Voxel
   completed_at_.assign(size_t(entries()), ~uint64_t(0));
   covers_until_.assign(memory.mapper().bursts(), -1);
   issued_for_.assign(memory.mapper().bursts(), -1);
-  queue_.reserve(memory.mapper().bursts());  // each burst once per section, unless too few slots
   for (int a = 0; a < 2; ++a) burst_step_[size_t(a)] = burst_extent(memory.mapper(), frame.perm[a]);
   // Burst ids number the burst grid in raster order (voxel_mapper.h): one
   // burst along i is a fixed step in id.
@@ -128,6 +127,7 @@ void SliceLoader::allocate_next() {
                           slices_.layout().address(0, 0, slot_of(n))};
     uint8_t* seen = &written_[size_t(slot_of(n)) * slot_voxels_];
     std::fill(seen, seen + slot_voxels_, 0);
+    drop_requested();
     const VoxelMapper& map = memory_.mapper();
     std::array<int, 3> obj{};  // object coordinates of voxel (i, j, t): FrameSetup::object_position
     obj[size_t(frame_.perm[2])] = frame_.flip_k ? nk_ - 1 - t : t;
@@ -148,6 +148,16 @@ void SliceLoader::allocate_next() {
     }
     progress_ = true;
   }
+}
+
+// The queue keeps only the bursts not yet requested (each at most once: a
+// queued burst is not queued again), not every burst of the frame. Dropping
+// the requested prefix once it is at least half the queue moves each burst
+// at most once.
+void SliceLoader::drop_requested() {
+  if (next_request_ < queue_.size() / 2) return;
+  queue_.erase(queue_.begin(), queue_.begin() + ptrdiff_t(next_request_));
+  next_request_ = 0;
 }
 
 void SliceLoader::issue() {

@@ -117,6 +117,7 @@ class SliceLoader {
 
  private:
   void allocate_next();
+  void drop_requested();
   void issue();
   void accept(const BurstResponse& r);
   struct PendingWrite;
@@ -175,8 +176,8 @@ class SliceLoader {
     uint32_t burst;
     int section;  // whose entry asked for it
   };
-  std::vector<Queued> queue_;          // bursts to request, in order
-  size_t next_request_ = 0;
+  std::vector<Queued> queue_;          // bursts to request, in order, from next_request_
+  size_t next_request_ = 0;            // those before it were requested
   sim::Fifo<BurstRequest>* next_fifo_ = nullptr;  // of queue_[next_request_]'s module, once looked up
   BurstLocation next_location_{};                 // and its location
   std::array<int, 2> burst_step_{1, 1};  // voxels per burst along i and j
