@@ -221,22 +221,23 @@ void SliceLoader::write_back() {
   if (pending_head_ == pending_end_) pending_head_ = pending_end_ = 0;
 }
 
-// Room for one burst's writes at the buffer's end: move the waiting ones to the
-// front when needed (fewer than kWriteBuffer wait whenever a burst is taken).
+// Room for one burst's writes at the buffer's end (accept calls it when the
+// end is past kWriteBuffer): move the waiting ones to the front (fewer than
+// kWriteBuffer wait whenever a burst is taken).
 void SliceLoader::make_room() {
-  if (pending_.size() - pending_end_ >= burst_writes_max_) return;
   std::copy(pending_.begin() + ptrdiff_t(pending_head_), pending_.begin() + ptrdiff_t(pending_end_), pending_.begin());
   pending_end_ -= pending_head_;
   pending_head_ = 0;
-  VPSIM_CHECK(pending_.size() - pending_end_ >= burst_writes_max_);
+  VPSIM_CHECK(pending_end_ <= kWriteBuffer);
 }
 
 void SliceLoader::accept(const BurstResponse& r) {
   const VoxelMapper::Origin o = memory_.mapper().origin_of(r.burst);
-  make_room();
+  if (pending_end_ > kWriteBuffer) make_room();  // pending_ has kWriteBuffer + one burst's writes
   PendingWrite* out = &pending_[pending_end_];
-  // Locals: the stores below would make the compiler reload members.
-  const Decode d = decode_;
+  // No copy of decode_: its fields end up on the stack anyway, so reading
+  // them from the member costs the same without the copy of its word table.
+  const Decode& d = decode_;
   const int lo = allocated_ - slices_.slots();  // entries [lo, allocated_) hold slots
   int last_t = -1;  // a burst spans at most a few slices: look each up once
   Holder h;
