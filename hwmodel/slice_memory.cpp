@@ -90,11 +90,16 @@ SliceLoader::SliceLoader(const sim::Clock& clock, const FrameSetup& frame, Voxel
   const SliceMemory::Layout& m = slices.layout();
   decode_ = {size_t(frame.perm[0]), size_t(frame.perm[1]), size_t(frame.perm[2]), frame.flip_k ? nk_ - 1 : 0,
              frame.flip_k ? -1 : 1, unsigned(frame.pdims[0] - 2), unsigned(frame.pdims[1] - 2), unsigned(window_),
-             m.groups, m.lane_bits, slices.pipelines() - 1, {}, 0, 0};
+             m.groups, m.lane_bits, slices.pipelines() - 1, {}, {}, 0, 0, 0};
   for (unsigned w = 0; w < kBurstWords; ++w) {  // the layout's word offsets, permuted once
     const VoxelCoord& o = memory.mapper().word_offset(w);
     const int obj[3] = {o.x, o.y, o.z};
-    decode_.word[w] = {obj[decode_.pi], obj[decode_.pj], decode_.t_per_k * obj[decode_.pk]};
+    const int t = decode_.t_per_k * obj[decode_.pk];
+    int s = 0;
+    while (s < decode_.slices && decode_.slice[s].t != t) ++s;
+    if (s == decode_.slices) decode_.slice[decode_.slices++] = {t, 0};
+    decode_.slice[s].words |= 1u << w;
+    decode_.word[w] = {obj[decode_.pi], obj[decode_.pj], s};
     decode_.span_i = std::max(decode_.span_i, decode_.word[w].i);
     decode_.span_j = std::max(decode_.span_j, decode_.word[w].j);
   }
@@ -239,23 +244,24 @@ void SliceLoader::accept(const BurstResponse& r) {
   // them from the member costs the same without the copy of its word table.
   const Decode& d = decode_;
   const int lo = allocated_ - slices_.slots();  // entries [lo, allocated_) hold slots
-  int last_t = -1;  // a burst spans at most a few slices: look each up once
-  Holder h;
-  bool has_slot = false;
   const int first[3] = {o.first.x, o.first.y, o.first.z};  // word w: (i0, j0, t0) + d.word[w]
   const int i0 = first[d.pi], j0 = first[d.pj], t0 = d.t_of_k0 + d.t_per_k * first[d.pk];
+  // Each slice of the burst with a real voxel, once: the one entry of it
+  // holding a slot, if any, is its latest (slots <= Nk). The words of slices
+  // without one are dropped (read again later).
+  Holder holders[kBurstWords];
+  unsigned take_words = 0;
+  for (int s = 0; s < d.slices; ++s) {
+    if ((o.valid & d.slice[s].words) == 0) continue;
+    holders[s] = holder_[size_t(t0 + d.slice[s].t)];
+    if (holders[s].entry >= lo) take_words |= d.slice[s].words;
+  }
   // The per-word loop, without the edge tests when no word of the burst is at an edge.
   auto take = [&](auto interior) {
-    for (unsigned valid = o.valid; valid != 0; valid &= valid - 1) {
+    for (unsigned valid = o.valid & take_words; valid != 0; valid &= valid - 1) {
       const unsigned w = unsigned(std::countr_zero(valid));
-      const int i = i0 + d.word[w].i, j = j0 + d.word[w].j, t = t0 + d.word[w].t;
-      if (t != last_t) {
-        // The one entry of slice t holding a slot, if any: its latest (slots <= Nk).
-        last_t = t;
-        h = holder_[size_t(t)];
-        has_slot = h.entry >= lo;
-      }
-      if (!has_slot) continue;  // read again later
+      const int i = i0 + d.word[w].i, j = j0 + d.word[w].j;
+      const Holder& h = holders[d.word[w].slice];
       const int l = i - h.col0;
       if (unsigned(l) >= d.window) continue;  // another section's column
       uint8_t& seen = h.written[size_t(j) * d.window + unsigned(l)];

@@ -153,7 +153,9 @@ class SliceLoader {
     unsigned ni_inner, nj_inner;       // Ni - 2, Nj - 2: (i - 1) below it means no edge copies along i
     unsigned window;
     int groups, lane_bits, lane_mask;
-    struct { int i, j, t; } word[kBurstWords];  // word w's voxel (i, j, t) relative to the burst's first
+    struct { int i, j, slice; } word[kBurstWords];  // word w's voxel (i, j) relative to the burst's first, and slice[] of its t
+    struct { int t; unsigned words; } slice[kBurstWords];  // the burst's slices: t relative to the first, their words
+    int slices;                        // entries of slice[]
     int span_i, span_j;                // largest word offsets along i and j
   } decode_{};
   int released_ = 0;
