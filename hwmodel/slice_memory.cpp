@@ -120,10 +120,7 @@ bool SliceLoader::done() const {
 // already covers this entry is queued or was issued.
 void SliceLoader::allocate_next() {
   constexpr int kQueued = 1 << 30;
-  const int slots = slices_.slots();
-  while (allocated_ < entries_ && allocated_ - slots < released_ &&
-         (next_group_end_ - slots < released_ ||  // the whole group fits
-          allocated_ <= released_ + 3)) {  // or the current plane needs it: take what fits (re-reads)
+  while (can_allocate()) {
     const int n = allocated_++;
     next_group_end_ = allocated_ < entries_ ? group_end(allocated_) : 0;
     const int t = order_[size_t(n % nk_)];
@@ -291,7 +288,7 @@ void SliceLoader::tick() {
     accept(responses.pop());
     progress_ = true;
   }
-  if (allocated_ < entries_ && allocated_ - slices_.slots() < released_) allocate_next();  // its first test
+  if (can_allocate()) allocate_next();
   if (next_request_ != queue_.size()) issue();
 }
 

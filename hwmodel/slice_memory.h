@@ -116,6 +116,14 @@ class SliceLoader {
   void register_stats(sim::Registry& registry);
 
  private:
+  // The next entry gets a slot now: the entry holding its slot is released,
+  // and the whole group sharing its bursts fits or the current plane needs it
+  // (then it takes what fits: re-reads). Inline: tick tests it every cycle.
+  bool can_allocate() const {
+    const int slots = slices_.slots();
+    return allocated_ < entries_ && allocated_ - slots < released_ &&
+           (next_group_end_ - slots < released_ || allocated_ <= released_ + 3);
+  }
   void allocate_next();
   void drop_requested();
   void issue();
