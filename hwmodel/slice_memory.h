@@ -26,6 +26,7 @@
 #include "hwmodel/hw_config.h"
 #include "hwmodel/sections.h"
 #include "hwmodel/voxel_memory/voxel_memory.h"
+#include "sim/host_memory.h"
 #include "sim/registry.h"
 #include "sim/sram.h"
 
@@ -192,10 +193,12 @@ class SliceLoader {
   BurstLocation next_location_{};                 // and its location
   std::array<int, 2> burst_step_{1, 1};  // voxels per burst along i and j
   uint32_t burst_stride_i_ = 1;          // burst id step from one burst to the next along i
-  // Per burst: entries below this get its voxels (it was requested, or is
-  // queued, while they held slots). -1: never requested.
-  std::vector<int> covers_until_;
-  std::vector<int> issued_for_;        // per burst: section it was last issued for, -1: never
+  // Per burst (huge pages: millions of bursts, read in a scattered order):
+  // entries below this get its voxels (it was requested, or is queued, while
+  // they held slots), -1: never requested; and the section it was last
+  // issued for, -1: never.
+  sim::HostArray<int> covers_until_;
+  sim::HostArray<int> issued_for_;
   uint64_t requested_ = 0, reread_ = 0, section_edge_ = 0, writes_ = 0;
   bool progress_ = false;
 };

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdint>
+#include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
@@ -13,6 +15,7 @@
 #include "sim/error.h"
 #include "sim/example_chain.h"
 #include "sim/fifo.h"
+#include "sim/host_memory.h"
 #include "sim/registry.h"
 #include "sim/sram.h"
 #include "sim/stall.h"
@@ -549,6 +552,22 @@ TEST(Registry, AddsComponentCountersAndDumpsState) {
   EXPECT_PRED2(contains, dump, "64 x 16 bits");
   EXPECT_PRED2(contains, dump, "1 in flight, latency 3");
   EXPECT_PRED2(contains, dump, "pipe0.shade");
+}
+
+// HostArray: small arrays come from the heap, large ones in whole huge pages;
+// both behave as any vector (the huge-page hint changes only speed).
+TEST(HostArray, HoldsValuesLargeBlocksAlignedToHugePages) {
+  constexpr size_t kHuge = HugePageAllocator<int>::kHugePage;
+  HostArray<uint16_t> small(100, 7);
+  EXPECT_EQ(std::count(small.begin(), small.end(), 7), 100);
+  HostArray<int> large(kHuge / sizeof(int) + 3, -1);  // a little over one huge page
+  EXPECT_EQ(reinterpret_cast<uintptr_t>(large.data()) % kHuge, 0u);
+  large.back() = 5;
+  EXPECT_EQ(std::count(large.begin(), large.end(), -1), std::ptrdiff_t(large.size()) - 1);
+  large.assign(10, 2);  // the same storage, now below the threshold in size but not in capacity
+  large.shrink_to_fit();  // a small block again
+  EXPECT_EQ(std::count(large.begin(), large.end(), 2), 10);
+  EXPECT_THROW(HostArray<int>().reserve(~size_t(0) / 2), std::length_error);
 }
 
 }  // namespace
