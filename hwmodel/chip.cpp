@@ -129,26 +129,29 @@ ChipResult run(const HwConfig& config, const FrameSetup& frame, const Volume& vo
   SliceMemory slice_memory(clock, frame, P, slots, groups, volume.bits);
   SliceLoader loader(clock, frame, memory, slice_memory, slices, sections,
                      burst_extent_k(config.memory, frame.perm[2]));
-  Sequencer<P> sequencer(clock, frame, slice_memory, loader, planes, int(sections.size()),
-                         config.interpolation_latency, volume.max_value());
-  InterpolateI<P> interp_i(clock, frame, config.interpolation_latency);
-  InterpolateJK<P> interp_jk(clock, frame, groups, sequencer.quantities(), config.interpolation_latency);
-  Gradient<P> gradient(clock, frame, groups, config.gradient_latency);
-  Shader<P> shader(clock, frame, sections, config.shading_latency);
+  Sequencer<P> sequencer(frame, slice_memory, loader, planes, int(sections.size()), volume.max_value());
+  InterpolateI<P> interp_i(frame);
+  InterpolateJK<P> interp_jk(clock, frame, groups, sequencer.quantities());
+  Gradient<P> gradient(clock, frame, groups);
+  Shader<P> shader(frame, sections);
   Compositor<P> compositor(clock, frame, sections, planes,
                            CompositorConfig{config.section_memory_bits, config.section_memory_states});
 
   // Each link holds the producing stage's pipeline registers (its latency)
-  // plus link_fifo_depth groups of slack.
+  // plus link_fifo_depth groups of slack; the next stage may use a group that
+  // latency after its push (the link's visibility latency, sim/fifo.h).
   const auto depth = [&](int latency) { return size_t(config.link_fifo_depth + latency); };
-  const unsigned lane_bits = unsigned(32 * P);
+  const unsigned lane_bits = unsigned(32 * P), interp = unsigned(config.interpolation_latency);
   sim::Fifo<ColumnGroup<P>> columns(clock, "link.columns", depth(config.interpolation_latency),
-                                    lane_bits * unsigned(sequencer.quantities()));
+                                    lane_bits * unsigned(sequencer.quantities()), interp);
   sim::Fifo<ColumnGroup<P>> lerped(clock, "link.lerped_i", depth(config.interpolation_latency),
-                                   lane_bits * unsigned(sequencer.quantities()));
-  sim::Fifo<SampleGroup<P>> samples(clock, "link.samples", depth(config.interpolation_latency), lane_bits * 6);
-  sim::Fifo<GradientGroup<P>> gradients(clock, "link.gradients", depth(config.gradient_latency), lane_bits * 8);
-  sim::Fifo<ShadedGroup<P>> shaded(clock, "link.shaded", depth(config.shading_latency), lane_bits * 9);
+                                   lane_bits * unsigned(sequencer.quantities()), interp);
+  sim::Fifo<SampleGroup<P>> samples(clock, "link.samples", depth(config.interpolation_latency), lane_bits * 6,
+                                    interp);
+  sim::Fifo<GradientGroup<P>> gradients(clock, "link.gradients", depth(config.gradient_latency), lane_bits * 8,
+                                        unsigned(config.gradient_latency));
+  sim::Fifo<ShadedGroup<P>> shaded(clock, "link.shaded", depth(config.shading_latency), lane_bits * 9,
+                                   unsigned(config.shading_latency));
 
   if (config.stall_rate > 0) {
     uint64_t s = config.seed;

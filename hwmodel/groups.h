@@ -29,13 +29,18 @@ enum Quantity { kValue0 = 0, kValue1 = 1, kDiffK0 = 2, kDiffK1 = 3, kColour0 = 4
 
 // Where a group is: section (index in processing order, hwmodel/sections.h),
 // plane, beam j of the sample grid (-1 .. Nj), group g of the beam (lane q
-// holds sample-grid column i = section.col0 + g*P + q).
+// holds sample-grid column i = section.col0 + g*P + q). 16 bytes, so the lane
+// arrays after it start at offset 16 (the base plane's limit of 2^28 pixels
+// keeps g below 2^28, kMaxGroups). When a stage's output may be used is the
+// link FIFO's latency (sim/fifo.h), not a field of the group.
 struct GroupPos {
-  int section = 0, plane = 0, j = 0, g = 0;
-  bool beam_last = false;   // last group of its beam
-  bool plane_last = false;  // last group of its plane
-  uint64_t ready = 0;       // first cycle the next stage may use it (stage latency)
+  int section = 0, plane = 0, j = 0;
+  int g : 30 = 0;
+  bool beam_last : 1 = false;   // last group of its beam
+  bool plane_last : 1 = false;  // last group of its plane
 };
+static_assert(sizeof(GroupPos) == 16);
+inline constexpr int kMaxGroups = (1 << 29) - 1;  // the largest g GroupPos holds
 
 template <int P>
 struct ColumnGroup {  // read from the slice memories, then lerped in i

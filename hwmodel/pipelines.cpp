@@ -41,11 +41,12 @@ void with_quantities(int nq, F&& f) {
 // ---- Sequencer ------------------------------------------------------------
 
 template <int P>
-Sequencer<P>::Sequencer(const sim::Clock& clock, const FrameSetup& frame, SliceMemory& slices, SliceLoader& loader,
-                        const std::vector<int>& plane_order, int sections, int latency, uint32_t voxel_max)
-    : clock_(clock), frame_(frame), groups_(slices.groups_per_beam()), latency_(latency), sections_(sections),
+Sequencer<P>::Sequencer(const FrameSetup& frame, SliceMemory& slices, SliceLoader& loader,
+                        const std::vector<int>& plane_order, int sections, uint32_t voxel_max)
+    : frame_(frame), groups_(slices.groups_per_beam()), sections_(sections),
       slices_(slices), loader_(loader), planes_(plane_order) {
   VPSIM_CHECK_EQ(slices.pipelines(), P);
+  VPSIM_CHECK_LE(groups_, kMaxGroups);
   nq_ = quantities_of(frame);
   if (frame.order == ClassifyOrder::Pre) colour_of_voxel_ = ops::voxel_colour_table(frame, voxel_max);
 }
@@ -81,7 +82,7 @@ void Sequencer<P>::tick(sim::Fifo<ColumnGroup<P>>& out) {
   }
   const int nj = frame_.pdims[1];
   ColumnGroup<P>& c = column_;
-  c.pos = {section_, p, j_, g_, g_ == groups_ - 1, g_ == groups_ - 1 && j_ == nj, clock_.now + uint64_t(latency_)};
+  c.pos = {section_, p, j_, g_, g_ == groups_ - 1, g_ == groups_ - 1 && j_ == nj};
   uint16_t v[4][P];  // per slice t-1 .. t+2: lane q's voxel of column col0 + g*P + q
   slices_.read_groups(g_, j_, slots_of_plane_, v);
   auto& x = c.q;
@@ -121,7 +122,6 @@ inline const ColumnGroup<P>& InterpolateI<P>::lerp_i(const ColumnGroup<P>& c, co
   const float wi = plane_.of(frame_, c.pos.plane).wi;
   ColumnGroup<P>& o = lerped_;
   o.pos = c.pos;
-  o.pos.ready = clock_.now + uint64_t(latency_);
   // Column i+1: the next lane; for the last lane the next group's first
   // (over the ring), or at the end of a beam the column itself (edge copies).
   const ColumnGroup<P>& edge = next ? *next : c;
@@ -143,7 +143,7 @@ inline const ColumnGroup<P>& InterpolateI<P>::lerp_i(const ColumnGroup<P>& c, co
 template <int P>
 void InterpolateI<P>::tick(sim::Fifo<ColumnGroup<P>>& in, sim::Fifo<ColumnGroup<P>>& out) {
   if (take_stall(stalls, activity)) return;
-  const bool have_next = usable(in, clock_.now);
+  const bool have_next = in.can_pop();
   if (holding_) {
     const bool last = held_.pos.beam_last;
     if (!last && !have_next) {
@@ -175,9 +175,8 @@ void InterpolateI<P>::tick(sim::Fifo<ColumnGroup<P>>& in, sim::Fifo<ColumnGroup<
 // ---- InterpolateJK --------------------------------------------------------
 
 template <int P>
-InterpolateJK<P>::InterpolateJK(const sim::Clock& clock, const FrameSetup& frame, int groups, int quantities,
-                                int latency)
-    : clock_(clock), frame_(frame), latency_(latency), nq_(quantities),
+InterpolateJK<P>::InterpolateJK(const sim::Clock& clock, const FrameSetup& frame, int groups, int quantities)
+    : frame_(frame), nq_(quantities),
       beam_(clock, "interp.beam_fifo", size_t(groups) + 1, unsigned(32 * quantities * P)) {}
 
 template <int P>
@@ -185,7 +184,6 @@ inline const SampleGroup<P>& InterpolateJK<P>::sample(const ColumnGroup<P>& lo, 
   const PlaneGeometry& g = plane_.of(frame_, lo.pos.plane);
   SampleGroup<P>& s = sample_;
   s.pos = lo.pos;
-  s.pos.ready = clock_.now + uint64_t(latency_);
   std::array<std::array<float, P>, kQuantities> b;  // lerped in j: the first nq_ quantities
   with_quantities(nq_, [&]<int N>() {
     for (int k = 0; k < N; ++k) b[size_t(k)] = lerp_lanes(lo.q[size_t(k)], hi.q[size_t(k)], g.wj);
@@ -220,7 +218,7 @@ void InterpolateJK<P>::tick(sim::Fifo<ColumnGroup<P>>& in, sim::Fifo<SampleGroup
     ++activity.busy;
     return;
   }
-  if (!usable(in, clock_.now)) {
+  if (!in.can_pop()) {
     ++activity.starved;
     return;
   }
@@ -243,8 +241,8 @@ void InterpolateJK<P>::tick(sim::Fifo<ColumnGroup<P>>& in, sim::Fifo<SampleGroup
 // ---- Gradient -------------------------------------------------------------
 
 template <int P>
-Gradient<P>::Gradient(const sim::Clock& clock, const FrameSetup& frame, int groups, int latency)
-    : clock_(clock), frame_(frame), latency_(latency), gradients_(ops::needs_gradient(frame)),
+Gradient<P>::Gradient(const sim::Clock& clock, const FrameSetup& frame, int groups)
+    : frame_(frame), gradients_(ops::needs_gradient(frame)),
       colours_(frame.order == ClassifyOrder::Pre),
       beam1_(clock, "gradient.beam_fifo1", size_t(groups) + 1, unsigned(64 * P)),
       beam2_(clock, "gradient.beam_fifo2", size_t(groups) + 1, unsigned(64 * P)) {}
@@ -254,7 +252,6 @@ inline const GradientGroup<P>& Gradient<P>::finish(float left, float right) {
   const SampleGroup<P>& c = held_.centre;
   GradientGroup<P>& o = finished_;
   o.pos = c.pos;
-  o.pos.ready = clock_.now + uint64_t(latency_);
   // Beams -1 and Nj only served as neighbours: the plane ends with beam Nj-1.
   o.pos.plane_last = o.pos.beam_last && o.pos.j == frame_.pdims[1] - 1;
   o.value = c.value;
@@ -290,7 +287,7 @@ void Gradient<P>::tick(sim::Fifo<SampleGroup<P>>& in, sim::Fifo<GradientGroup<P>
     }
     emit(out, nullptr);  // and the cycle goes on: the next input needs no output this cycle
     has_prev_ = false;
-    if (!usable(in, clock_.now) || drain_) {
+    if (!in.can_pop() || drain_) {
       ++activity.busy;
       return;
     }
@@ -303,7 +300,7 @@ void Gradient<P>::tick(sim::Fifo<SampleGroup<P>>& in, sim::Fifo<GradientGroup<P>
     ++activity.busy;
     return;
   }
-  if (!usable(in, clock_.now)) {
+  if (!in.can_pop()) {
     ++activity.starved;
     return;
   }
@@ -362,7 +359,7 @@ void Gradient<P>::tick(sim::Fifo<SampleGroup<P>>& in, sim::Fifo<GradientGroup<P>
 template <int P>
 void Shader<P>::tick(sim::Fifo<GradientGroup<P>>& in, sim::Fifo<ShadedGroup<P>>& out) {
   if (take_stall(stalls, activity)) return;
-  if (!usable(in, clock_.now)) {
+  if (!in.can_pop()) {
     ++activity.starved;
     return;
   }
@@ -374,7 +371,6 @@ void Shader<P>::tick(sim::Fifo<GradientGroup<P>>& in, sim::Fifo<ShadedGroup<P>>&
   const PlaneGeometry& pg = plane_.of(frame_, g.pos.plane);
   ShadedGroup<P> o;
   o.pos = g.pos;
-  o.pos.ready = clock_.now + uint64_t(latency_);
   o.value = g.value;
   o.gradient = g.gradient;
   o.weight.fill(0);  // lanes outside the volume or the section: weight 0, no colour

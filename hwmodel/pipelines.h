@@ -31,8 +31,8 @@ inline int quantities_of(const FrameSetup& f) {
 template <int P>
 class Sequencer {
  public:
-  Sequencer(const sim::Clock& clock, const FrameSetup& frame, SliceMemory& slices, SliceLoader& loader,
-            const std::vector<int>& plane_order, int sections, int latency, uint32_t voxel_max);
+  Sequencer(const FrameSetup& frame, SliceMemory& slices, SliceLoader& loader, const std::vector<int>& plane_order,
+            int sections, uint32_t voxel_max);
   void tick(sim::Fifo<ColumnGroup<P>>& out);
   bool done() const { return section_ == sections_; }
   int planes_read() const { return section_ * int(planes_.size()) + plane_index_; }  // over all sections
@@ -47,9 +47,8 @@ class Sequencer {
 
  private:
   int needed_entry(int section, int plane) const;  // the first loader entry a plane needs
-  const sim::Clock& clock_;
   const FrameSetup& frame_;
-  int groups_, latency_, nq_, sections_;
+  int groups_, nq_, sections_;
   SliceMemory& slices_;
   SliceLoader& loader_;
   std::vector<int> planes_;
@@ -65,8 +64,7 @@ class Sequencer {
 template <int P>
 class InterpolateI {
  public:
-  InterpolateI(const sim::Clock& clock, const FrameSetup& frame, int latency)
-      : clock_(clock), frame_(frame), latency_(latency), nq_(quantities_of(frame)) {}
+  explicit InterpolateI(const FrameSetup& frame) : frame_(frame), nq_(quantities_of(frame)) {}
   void tick(sim::Fifo<ColumnGroup<P>>& in, sim::Fifo<ColumnGroup<P>>& out);
   Activity activity;
   std::optional<sim::StallInjector> stalls;
@@ -75,9 +73,8 @@ class InterpolateI {
   // Inlined (as sample, finish and emit): called once per busy cycle, and a call
   // saving and restoring every register costs more than its loop overhead.
   [[gnu::always_inline]] const ColumnGroup<P>& lerp_i(const ColumnGroup<P>& c, const ColumnGroup<P>* next);
-  const sim::Clock& clock_;
   const FrameSetup& frame_;
-  int latency_, nq_;
+  int nq_;
   PlaneRegisters plane_;
   bool holding_ = false;
   ColumnGroup<P> held_{};    // valid while holding_ (its first nq_ quantities)
@@ -89,7 +86,7 @@ class InterpolateI {
 template <int P>
 class InterpolateJK {
  public:
-  InterpolateJK(const sim::Clock& clock, const FrameSetup& frame, int groups, int quantities, int latency);
+  InterpolateJK(const sim::Clock& clock, const FrameSetup& frame, int groups, int quantities);
   void tick(sim::Fifo<ColumnGroup<P>>& in, sim::Fifo<SampleGroup<P>>& out);
   sim::Fifo<ColumnGroup<P>>& beam_fifo() { return beam_; }
   Activity activity;
@@ -97,9 +94,8 @@ class InterpolateJK {
 
  private:
   [[gnu::always_inline]] const SampleGroup<P>& sample(const ColumnGroup<P>& lo, const ColumnGroup<P>& hi);
-  const sim::Clock& clock_;
   const FrameSetup& frame_;
-  int latency_, nq_;
+  int nq_;
   PlaneRegisters plane_;
   SampleGroup<P> sample_{};  // sample's result (colours stay 0 without pre-classification)
   sim::Fifo<ColumnGroup<P>> beam_;
@@ -113,7 +109,7 @@ class InterpolateJK {
 template <int P>
 class Gradient {
  public:
-  Gradient(const sim::Clock& clock, const FrameSetup& frame, int groups, int latency);
+  Gradient(const sim::Clock& clock, const FrameSetup& frame, int groups);
   void tick(sim::Fifo<SampleGroup<P>>& in, sim::Fifo<GradientGroup<P>>& out);
   sim::Fifo<SampleGroup<P>>& beam1() { return beam1_; }
   sim::Fifo<BeamValues<P>>& beam2() { return beam2_; }
@@ -128,9 +124,7 @@ class Gradient {
   // `left`, `right`: the sample values beside lanes 0 and P-1 (over the ring).
   [[gnu::always_inline]] const GradientGroup<P>& finish(float left, float right);
   [[gnu::always_inline]] void emit(sim::Fifo<GradientGroup<P>>& out, const float* next_first);
-  const sim::Clock& clock_;
   const FrameSetup& frame_;
-  int latency_;
   bool gradients_, colours_;
   GradientGroup<P> finished_{};  // finish's result (zero gradients without gradients_, colours without colours_)
   sim::Fifo<SampleGroup<P>> beam1_;
@@ -149,8 +143,8 @@ class Gradient {
 template <int P>
 class Shader {
  public:
-  Shader(const sim::Clock& clock, const FrameSetup& frame, const std::vector<Section>& sections, int latency)
-      : clock_(clock), frame_(frame), sections_(sections), latency_(latency),
+  Shader(const FrameSetup& frame, const std::vector<Section>& sections)
+      : frame_(frame), sections_(sections),
         alpha_(ops::alpha_mode(frame.mode) && frame.order != ClassifyOrder::Preintegrated),
         cropped_(frame.crop || !frame.clips.empty()), post_(frame.order == ClassifyOrder::Post) {}
   // Flattened: the per-sample operations (golden/sample_ops.h) inline into the lane loop.
@@ -160,10 +154,8 @@ class Shader {
   std::optional<sim::StallInjector> stalls;
 
  private:
-  const sim::Clock& clock_;
   const FrameSetup& frame_;
   const std::vector<Section>& sections_;
-  int latency_;
   bool alpha_;    // classified and shaded here (preintegration shades in the compositor)
   bool cropped_;  // crop or clip planes; else every sample's visibility is 1
   bool post_;     // post-classification (else the colours come classified)

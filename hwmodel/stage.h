@@ -1,6 +1,5 @@
-// Helpers every pipeline stage uses: stamped inter-stage FIFOs (an entry is
-// usable once its stage latency has passed), per-unit activity counters, and
-// each stage's copy of the plane registers.
+// Helpers every pipeline stage uses: per-unit activity counters and each
+// stage's copy of the plane registers.
 #pragma once
 
 #include <cstdint>
@@ -13,9 +12,12 @@
 
 namespace vpsim::hw {
 
+// A link's front group is usable once its producer's latency has passed: the
+// link FIFO's visibility latency (chip.cpp), so a plain can_pop(). The cycle
+// argument stays for the callers that pass it.
 template <class G>
-bool usable(const sim::Fifo<G>& f, uint64_t now) {
-  return f.can_pop() && f.front().pos.ready <= now;
+bool usable(const sim::Fifo<G>& f, uint64_t /*now*/) {
+  return f.can_pop();
 }
 
 // Why a unit did not work in a cycle: the usual busy / starved / blocked split.

@@ -1,7 +1,8 @@
 // Fifo<T>: a bounded hardware FIFO with register semantics and no commit phase.
 //
 // Rules (docs/sim.md), for one producer unit and one consumer unit per FIFO:
-// - An entry pushed in cycle t is visible to the consumer from cycle t+1 on.
+// - An entry pushed in cycle t is visible to the consumer from cycle t+L on, L the
+//   FIFO's latency (>= 1, default 1: a pipelined producer of L stages).
 // - Space: a push in cycle t needs (occupancy at the start of t) + (pushes in t) <
 //   capacity. A pop in cycle t frees its slot only in t+1.
 // Together these make every result independent of the order in which the units of
@@ -9,7 +10,7 @@
 // >= 2; with capacity 1 the slot is busy for two cycles and throughput halves.
 //
 // How: every slot of the ring carries `ready`, the first cycle in which its content
-// may be used: an entry from the cycle after its push, a free slot from the cycle
+// may be used: an entry from L cycles after its push, a free slot from the cycle
 // after its pop. A full slot also has bit 63 set, so can_push() and can_pop() each
 // read a single slot (tail or head) and no occupancy count; nothing runs between
 // cycles and there is no per-cycle bookkeeping.
@@ -33,24 +34,28 @@ namespace vpsim::sim {
 template <class T>
 class Fifo {
  public:
-  Fifo(const Clock& clock, std::string name, size_t capacity, unsigned bits_per_entry)
-      : clock_(&clock), name_(std::move(name)), capacity_(uint32_t(capacity)),
+  Fifo(const Clock& clock, std::string name, size_t capacity, unsigned bits_per_entry, unsigned latency = 1)
+      : clock_(&clock), name_(std::move(name)), capacity_(uint32_t(capacity)), latency_(latency),
         storage_bits_(uint64_t(capacity) * bits_per_entry), ring_(capacity) {
     if (capacity == 0 || capacity > (size_t(1) << 31))
       throw SimError("fifo '" + name_ + "': capacity " + std::to_string(capacity) + " is not in [1, 2^31]");
+    if (latency == 0 || latency > (1u << 30))
+      throw SimError("fifo '" + name_ + "': latency " + std::to_string(latency) + " is not in [1, 2^30]");
+    first_ = head_ = tail_ = ring_.data();
+    end_ = first_ + capacity;
   }
   Fifo(const Fifo&) = delete;
   Fifo& operator=(const Fifo&) = delete;
 
   // ---- consumer side
   // A free slot's `ready - kFull` wraps past any cycle, so only entries pass.
-  bool can_pop() const { return ring_[head_].ready - kFull <= clock_->now; }
+  bool can_pop() const { return head_->ready - kFull <= clock_->now; }
   const T& front() const {
     if (!can_pop()) fail_empty("front");
-    return ring_[head_].value;
+    return head_->value;
   }
   [[nodiscard]] T pop() {
-    T v = std::move(ring_[head_].value);
+    T v = std::move(head_->value);
     drop();
     return v;
   }
@@ -58,14 +63,14 @@ class Fifo {
   // of it (groups of the pipelines are hundreds of bytes).
   void drop() {
     if (!can_pop()) fail_empty("pop");
-    ring_[head_].ready = clock_->now + 1;  // free from the next cycle on
+    head_->ready = clock_->now + 1;  // free from the next cycle on
     head_ = next(head_);
     ++pops_;
   }
 
   // ---- producer side
   // A full slot's `ready` has bit 63 set and exceeds any cycle.
-  bool can_push() const { return ring_[tail_].ready <= clock_->now; }
+  bool can_push() const { return tail_->ready <= clock_->now; }
   // Free slots this cycle: capacity - (occupancy at cycle start + pushes this cycle).
   size_t space() const { return capacity_ - used(); }
   // By reference: an entry is copied once, into its slot.
@@ -76,8 +81,8 @@ class Fifo {
   // Claims the tail slot for a push and returns where its value goes.
   T& place() {
     if (!can_push()) fail_full();
-    Slot& s = ring_[tail_];
-    s.ready = kFull | (clock_->now + 1);  // visible from the next cycle on
+    Slot& s = *tail_;
+    s.ready = kFull | (clock_->now + latency_);  // visible L cycles on
     tail_ = next(tail_);
     ++pushes_;
     // Free slots ready for a push are a prefix of the ring from the tail (pops go in
@@ -85,9 +90,9 @@ class Fifo {
     // C - peak_ - 1 after the tail is not among them: one load; used() only when the
     // peak grows, at most C times.
     if (peak_ < capacity_) {
-      uint32_t j = tail_ + (capacity_ - 1 - uint32_t(peak_));
+      size_t j = size_t(tail_ - first_) + (capacity_ - 1 - size_t(peak_));
       if (j >= capacity_) j -= capacity_;
-      if (ring_[j].ready > clock_->now) peak_ = used();
+      if (first_[j].ready > clock_->now) peak_ = used();
     }
     return s.value;
   }
@@ -103,7 +108,7 @@ class Fifo {
   // holds it. Entry n lives in slot n mod capacity until push n + capacity; a
   // popped entry stays readable at least until the end of the cycle of its pop
   // (the space rule), for trivially copyable T, whose value a pop leaves as it is.
-  const T* peek() const { return empty() ? nullptr : &ring_[head_].value; }
+  const T* peek() const { return empty() ? nullptr : &head_->value; }
   const T* entry(uint64_t n) const
     requires std::is_trivially_copyable_v<T>
   {
@@ -112,6 +117,7 @@ class Fifo {
 
   const std::string& name() const { return name_; }
   size_t capacity() const { return capacity_; }
+  unsigned latency() const { return latency_; }
   uint64_t storage_bits() const { return storage_bits_; }
   // Counters; stable addresses, read by Stats at snapshot time.
   const uint64_t& pushes() const { return pushes_; }
@@ -122,7 +128,7 @@ class Fifo {
   // One line for dumps: "3/4 entries, front visible".
   std::string describe() const {
     std::string s = std::to_string(size()) + "/" + std::to_string(capacity_) + " entries";
-    if (!empty()) s += can_pop() ? ", front visible" : ", front pushed this cycle";
+    if (!empty()) s += can_pop() ? ", front visible" : latency_ == 1 ? ", front pushed this cycle" : ", front not yet visible";
     return s;
   }
 
@@ -133,16 +139,17 @@ class Fifo {
     uint64_t ready = 0;  // free since before cycle 0
   };
 
-  uint32_t next(uint32_t i) const { return i + 1 == capacity_ ? 0 : i + 1; }
+  // Slot pointers rather than indices: no multiply by the slot size per access.
+  Slot* next(Slot* s) const { return ++s == end_ ? first_ : s; }
   // Slots in use this cycle: entries held + slots popped this cycle. The latter are
   // the free slots just before the head that are ready next cycle (pops go in ring
   // order), so this reads one slot per pop of this cycle, usually 0 or 1.
   size_t used() const {
     const uint64_t popped_now = clock_->now + 1;
     size_t u = size();
-    for (uint32_t i = head_; u < capacity_; ++u) {
-      i = (i == 0 ? capacity_ : i) - 1;
-      if (ring_[i].ready != popped_now) break;
+    for (const Slot* s = head_; u < capacity_; ++u) {
+      s = (s == first_ ? end_ : s) - 1;
+      if (s->ready != popped_now) break;
     }
     return u;
   }
@@ -157,16 +164,21 @@ class Fifo {
     throw SimError("fifo '" + name_ + "': " + op + " with no visible entry at cycle " +
                    std::to_string(clock_->now) + " (occupancy " + std::to_string(size()) + "/" +
                    std::to_string(capacity_) +
-                   (!empty() ? ", entries pushed this cycle are visible next cycle)" : ")"));
+                   (empty()           ? ")"
+                    : latency_ == 1 ? ", entries pushed this cycle are visible next cycle)"
+                                    : ", entries are visible " + std::to_string(latency_) + " cycles after their push)"));
   }
 
   const Clock* clock_;
   std::string name_;
   uint32_t capacity_;
+  unsigned latency_;  // cycles from a push to the entry's visibility
   uint64_t storage_bits_;
   std::vector<Slot> ring_;
-  uint32_t head_ = 0;  // oldest entry
-  uint32_t tail_ = 0;  // next slot to fill
+  Slot* first_;  // ring_.data(): fixed, the ring never resizes
+  Slot* end_;
+  Slot* head_;  // oldest entry
+  Slot* tail_;  // next slot to fill
   uint64_t pushes_ = 0, pops_ = 0, peak_ = 0;
 };
 

@@ -87,6 +87,32 @@ TEST(Fifo, PushedEntryVisibleOnlyNextCycle) {
   EXPECT_TRUE(f.empty());
 }
 
+TEST(Fifo, LatencyDelaysVisibilityNotSpace) {
+  Clock clock;
+  Fifo<int> f(clock, "t.link", 3, 32, 3);  // a producer of three pipeline stages
+  f.push(1);
+  ++clock.now;
+  f.push(2);
+  for (; clock.now < 3; ++clock.now) {
+    EXPECT_FALSE(f.can_pop());
+    EXPECT_PRED2(contains, f.describe(), "front not yet visible");
+    EXPECT_PRED2(contains, error_of([&] { f.drop(); }), "visible 3 cycles after their push");
+  }
+  ASSERT_TRUE(f.can_pop());  // cycle 3: the push of cycle 0
+  EXPECT_EQ(f.pop(), 1);
+  EXPECT_FALSE(f.can_pop());  // 2 was pushed in cycle 1
+  f.push(3);
+  EXPECT_FALSE(f.can_push());  // 1's slot frees only next cycle, as with latency 1
+  EXPECT_EQ(f.peak_occupancy(), 3u);
+  ++clock.now;
+  EXPECT_EQ(f.pop(), 2);
+  EXPECT_NE(error_of([] {
+              Clock c;
+              Fifo<int> z(c, "zero", 2, 8, 0);
+            }),
+            "");
+}
+
 TEST(Fifo, PopFreesSpaceOnlyNextCycle) {
   Clock clock;
   Fifo<int> f(clock, "t.f", 2, 8);
