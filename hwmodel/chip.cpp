@@ -96,8 +96,9 @@ int burst_extent_k(const SdramConfig& m, int principal) {
   return 2;
 }
 
-// The chip built for P pipelines (a validated config.pipelines).
-template <int P>
+// The chip built for P pipelines (a validated config.pipelines), its groups
+// with colours (C) for pre-classification only.
+template <int P, bool C>
 ChipResult run(const HwConfig& config, const FrameSetup& frame, const Volume& volume,
                const std::function<void(double)>& progress, ChipObserver* observer,
                std::chrono::steady_clock::time_point start) {
@@ -129,11 +130,11 @@ ChipResult run(const HwConfig& config, const FrameSetup& frame, const Volume& vo
   SliceMemory slice_memory(clock, frame, P, slots, groups, volume.bits);
   SliceLoader loader(clock, frame, memory, slice_memory, slices, sections,
                      burst_extent_k(config.memory, frame.perm[2]));
-  Sequencer<P> sequencer(frame, slice_memory, loader, planes, int(sections.size()), volume.max_value());
-  InterpolateI<P> interp_i(frame);
-  InterpolateJK<P> interp_jk(clock, frame, groups, sequencer.quantities());
-  Gradient<P> gradient(clock, frame, groups);
-  Shader<P> shader(frame, sections);
+  Sequencer<P, C> sequencer(frame, slice_memory, loader, planes, int(sections.size()), volume.max_value());
+  InterpolateI<P, C> interp_i(frame);
+  InterpolateJK<P, C> interp_jk(clock, frame, groups);
+  Gradient<P, C> gradient(clock, frame, groups);
+  Shader<P, C> shader(frame, sections);
   Compositor<P> compositor(clock, frame, sections, planes,
                            CompositorConfig{config.section_memory_bits, config.section_memory_states});
 
@@ -142,13 +143,14 @@ ChipResult run(const HwConfig& config, const FrameSetup& frame, const Volume& vo
   // latency after its push (the link's visibility latency, sim/fifo.h).
   const auto depth = [&](int latency) { return size_t(config.link_fifo_depth + latency); };
   const unsigned lane_bits = unsigned(32 * P), interp = unsigned(config.interpolation_latency);
-  sim::Fifo<ColumnGroup<P>> columns(clock, "link.columns", depth(config.interpolation_latency),
-                                    lane_bits * unsigned(sequencer.quantities()), interp);
-  sim::Fifo<ColumnGroup<P>> lerped(clock, "link.lerped_i", depth(config.interpolation_latency),
-                                   lane_bits * unsigned(sequencer.quantities()), interp);
-  sim::Fifo<SampleGroup<P>> samples(clock, "link.samples", depth(config.interpolation_latency), lane_bits * 6,
+  const unsigned column_bits = lane_bits * unsigned(ColumnGroup<P, C>::kRows);
+  sim::Fifo<ColumnGroup<P, C>> columns(clock, "link.columns", depth(config.interpolation_latency), column_bits,
+                                       interp);
+  sim::Fifo<ColumnGroup<P, C>> lerped(clock, "link.lerped_i", depth(config.interpolation_latency), column_bits,
+                                      interp);
+  sim::Fifo<SampleGroup<P, C>> samples(clock, "link.samples", depth(config.interpolation_latency), lane_bits * 6,
                                     interp);
-  sim::Fifo<GradientGroup<P>> gradients(clock, "link.gradients", depth(config.gradient_latency), lane_bits * 8,
+  sim::Fifo<GradientGroup<P, C>> gradients(clock, "link.gradients", depth(config.gradient_latency), lane_bits * 8,
                                         unsigned(config.gradient_latency));
   sim::Fifo<ShadedGroup<P>> shaded(clock, "link.shaded", depth(config.shading_latency), lane_bits * 9,
                                    unsigned(config.shading_latency));
@@ -208,7 +210,7 @@ ChipResult run(const HwConfig& config, const FrameSetup& frame, const Volume& vo
 
   std::unique_ptr<ChipProbes> probes;  // traces only
   if (observer) {
-    probes = make_chip_probes<P>({clock, config, frame, planes, int(sections.size()), memory, slice_memory, loader, sequencer, interp_i,
+    probes = make_chip_probes<P, C>({clock, config, frame, planes, int(sections.size()), memory, slice_memory, loader, sequencer, interp_i,
                                   interp_jk, gradient, shader, compositor, columns, lerped, samples, gradients, shaded});
     observer->attach(*probes);
   }
@@ -256,6 +258,14 @@ ChipResult run(const HwConfig& config, const FrameSetup& frame, const Volume& vo
   return r;
 }
 
+template <int P>
+ChipResult run_for(const HwConfig& config, const FrameSetup& frame, const Volume& volume,
+                   const std::function<void(double)>& progress, ChipObserver* observer,
+                   std::chrono::steady_clock::time_point start) {
+  return carries_colours(frame) ? run<P, true>(config, frame, volume, progress, observer, start)
+                                : run<P, false>(config, frame, volume, progress, observer, start);
+}
+
 }  // namespace
 
 ChipResult simulate(const HwConfig& config, const FrameSetup& frame, const Volume& volume,
@@ -265,11 +275,11 @@ ChipResult simulate(const HwConfig& config, const FrameSetup& frame, const Volum
   check_supported(frame);
   static_assert(std::size(kLaneCounts) == 5 && kLaneCounts[4] == kMaxLanes);
   switch (config.pipelines) {
-    case 1: return run<1>(config, frame, volume, progress, observer, start);
-    case 2: return run<2>(config, frame, volume, progress, observer, start);
-    case 4: return run<4>(config, frame, volume, progress, observer, start);
-    case 8: return run<8>(config, frame, volume, progress, observer, start);
-    case 16: return run<16>(config, frame, volume, progress, observer, start);
+    case 1: return run_for<1>(config, frame, volume, progress, observer, start);
+    case 2: return run_for<2>(config, frame, volume, progress, observer, start);
+    case 4: return run_for<4>(config, frame, volume, progress, observer, start);
+    case 8: return run_for<8>(config, frame, volume, progress, observer, start);
+    case 16: return run_for<16>(config, frame, volume, progress, observer, start);
   }
   VPSIM_CHECK(!"pipelines passed validate()");
   return {};

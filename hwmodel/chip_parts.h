@@ -13,7 +13,7 @@
 
 namespace vpsim::hw {
 
-template <int P>
+template <int P, bool C>
 struct ChipParts {
   const sim::Clock& clock;
   const HwConfig& config;
@@ -23,21 +23,21 @@ struct ChipParts {
   const VoxelMemory& memory;
   const SliceMemory& slices;
   const SliceLoader& loader;
-  const Sequencer<P>& sequencer;
-  const InterpolateI<P>& interp_i;
-  InterpolateJK<P>& interp_jk;  // non-const only for its beam_fifo() accessor
-  Gradient<P>& gradient;
-  const Shader<P>& shader;
+  const Sequencer<P, C>& sequencer;
+  const InterpolateI<P, C>& interp_i;
+  InterpolateJK<P, C>& interp_jk;  // non-const only for its beam_fifo() accessor
+  Gradient<P, C>& gradient;
+  const Shader<P, C>& shader;
   Compositor<P>& compositor;
-  const sim::Fifo<ColumnGroup<P>>& columns;
-  const sim::Fifo<ColumnGroup<P>>& lerped;
-  const sim::Fifo<SampleGroup<P>>& samples;
-  const sim::Fifo<GradientGroup<P>>& gradients;
+  const sim::Fifo<ColumnGroup<P, C>>& columns;
+  const sim::Fifo<ColumnGroup<P, C>>& lerped;
+  const sim::Fifo<SampleGroup<P, C>>& samples;
+  const sim::Fifo<GradientGroup<P, C>>& gradients;
   const sim::Fifo<ShadedGroup<P>>& shaded;
 };
 
-// Instantiated in chip_probes.cpp for every P of kLaneCounts.
-template <int P>
-std::unique_ptr<ChipProbes> make_chip_probes(const ChipParts<P>& parts);
+// Instantiated in chip_probes.cpp for every P of kLaneCounts and both C.
+template <int P, bool C>
+std::unique_ptr<ChipProbes> make_chip_probes(const ChipParts<P, C>& parts);
 
 }  // namespace vpsim::hw

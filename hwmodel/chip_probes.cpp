@@ -88,8 +88,8 @@ std::function<int()> newest_plane(const sim::Fifo<G>& f) {
 
 }  // namespace
 
-template <int P>
-std::unique_ptr<ChipProbes> make_chip_probes(const ChipParts<P>& c) {
+template <int P, bool C>
+std::unique_ptr<ChipProbes> make_chip_probes(const ChipParts<P, C>& c) {
   auto out = std::make_unique<ChipProbes>();
   ChipProbes& cp = *out;
   sim::ProbeSet& s = cp.signals;
@@ -273,10 +273,14 @@ std::unique_ptr<ChipProbes> make_chip_probes(const ChipParts<P>& c) {
   return out;
 }
 
-template std::unique_ptr<ChipProbes> make_chip_probes<1>(const ChipParts<1>&);
-template std::unique_ptr<ChipProbes> make_chip_probes<2>(const ChipParts<2>&);
-template std::unique_ptr<ChipProbes> make_chip_probes<4>(const ChipParts<4>&);
-template std::unique_ptr<ChipProbes> make_chip_probes<8>(const ChipParts<8>&);
-template std::unique_ptr<ChipProbes> make_chip_probes<16>(const ChipParts<16>&);
+#define VPSIM_PROBES_FOR(P)                                                                  \
+  template std::unique_ptr<ChipProbes> make_chip_probes<P, false>(const ChipParts<P, false>&); \
+  template std::unique_ptr<ChipProbes> make_chip_probes<P, true>(const ChipParts<P, true>&);
+VPSIM_PROBES_FOR(1)
+VPSIM_PROBES_FOR(2)
+VPSIM_PROBES_FOR(4)
+VPSIM_PROBES_FOR(8)
+VPSIM_PROBES_FOR(16)
+#undef VPSIM_PROBES_FOR
 
 }  // namespace vpsim::hw

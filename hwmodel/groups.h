@@ -4,15 +4,17 @@
 // P is a template parameter of every group and stage (the chip is built for
 // one of kLaneCounts), so a group holds exactly the chip's P lanes: the lane
 // loops have a fixed trip count and a group costs one short copy into and out
-// of each FIFO, whatever the largest supported P. Quantities a frame does not
-// use, such as the colours without pre-classification, are 0: each unit builds
-// its groups in a buffer of its own, zeroed once, and writes only the
-// quantities in use. Lane arrays start on 16-byte boundaries, where the host's
-// FIFO copy reads them in whole vector stores.
+// of each FIFO, whatever the largest supported P. So is C, whether the groups
+// carry pre-classified colours through interpolation and gradient estimation
+// (pre-classification only): without them a column group is 4 quantity rows
+// rather than 12, and the sample and gradient groups have no colour lanes.
+// Lane arrays start on 16-byte boundaries, where the host's FIFO copy reads
+// them in whole vector stores.
 #pragma once
 
 #include <array>
 #include <cstdint>
+#include <type_traits>
 
 #include "golden/arith.h"
 
@@ -26,6 +28,11 @@ inline constexpr int kLaneCounts[] = {1, 2, 4, 8, 16};  // the values of P the c
 inline constexpr int kQuantities = 12;
 inline constexpr int kValueQuantities = 4;  // without pre-classification
 enum Quantity { kValue0 = 0, kValue1 = 1, kDiffK0 = 2, kDiffK1 = 3, kColour0 = 4, kColour1 = 8 };
+
+// A group's colour lanes: P colours when it carries them (C), else nothing.
+struct NoColours {};
+template <int P, bool C>
+using ColourLanes = std::conditional_t<C, std::array<arith::Rgba, P>, NoColours>;
 
 // Where a group is: section (index in processing order, hwmodel/sections.h),
 // plane, beam j of the sample grid (-1 .. Nj), group g of the beam (lane q
@@ -42,19 +49,20 @@ struct GroupPos {
 static_assert(sizeof(GroupPos) == 16);
 inline constexpr int kMaxGroups = (1 << 29) - 1;  // the largest g GroupPos holds
 
-template <int P>
+template <int P, bool C>
 struct ColumnGroup {  // read from the slice memories, then lerped in i
+  static constexpr int kRows = C ? kQuantities : kValueQuantities;  // the quantities carried
   GroupPos pos;
   // [quantity][lane], so that the lerps run over whole lane vectors.
-  alignas(16) std::array<std::array<float, P>, kQuantities> q;
+  alignas(16) std::array<std::array<float, P>, kRows> q;
 };
 
-template <int P>
+template <int P, bool C>
 struct SampleGroup {  // interpolated samples of one plane
   GroupPos pos;
   alignas(16) std::array<float, P> value;
   alignas(16) std::array<float, P> grad_k;
-  alignas(16) std::array<arith::Rgba, P> colour;  // pre-classification only
+  alignas(16) [[no_unique_address]] ColourLanes<P, C> colour;
 };
 
 template <int P>
@@ -62,12 +70,12 @@ struct BeamValues {  // a group's sample values only: a j-neighbour of the gradi
   alignas(16) std::array<float, P> value;
 };
 
-template <int P>
+template <int P, bool C>
 struct GradientGroup {  // samples with their physical gradients, interior beams only
   GroupPos pos;
   alignas(16) std::array<float, P> value;
   alignas(16) std::array<arith::Vec3f, P> gradient;
-  alignas(16) std::array<arith::Rgba, P> colour;
+  alignas(16) [[no_unique_address]] ColourLanes<P, C> colour;
 };
 
 template <int P>
@@ -79,5 +87,9 @@ struct ShadedGroup {  // classified and shaded, with visibility, ready to compos
   alignas(16) std::array<arith::Rgba, P> colour;    // shaded (post/pre)
   alignas(16) std::array<arith::Vec3f, P> gradient;  // preintegration shades in the compositor
 };
+
+// Without colours a group holds only what is used (P = 4: 80, 48, 80 bytes).
+static_assert(sizeof(ColumnGroup<4, false>) == 80 && sizeof(SampleGroup<4, false>) == 48 &&
+              sizeof(GradientGroup<4, false>) == 80);
 
 }  // namespace vpsim::hw

@@ -26,41 +26,31 @@ std::array<float, P> lerp_lanes(const std::array<float, P>& a, const std::array<
   return o;
 }
 
-// Calls f.template operator()<N>() with N the quantities in use, so that the
-// loops over quantities have a fixed trip count.
-template <class F>
-void with_quantities(int nq, F&& f) {
-  if (nq == kQuantities)
-    f.template operator()<kQuantities>();
-  else
-    f.template operator()<kValueQuantities>();
-}
-
 }  // namespace
 
 // ---- Sequencer ------------------------------------------------------------
 
-template <int P>
-Sequencer<P>::Sequencer(const FrameSetup& frame, SliceMemory& slices, SliceLoader& loader,
+template <int P, bool C>
+Sequencer<P, C>::Sequencer(const FrameSetup& frame, SliceMemory& slices, SliceLoader& loader,
                         const std::vector<int>& plane_order, int sections, uint32_t voxel_max)
     : frame_(frame), groups_(slices.groups_per_beam()), sections_(sections),
       slices_(slices), loader_(loader), planes_(plane_order) {
   VPSIM_CHECK_EQ(slices.pipelines(), P);
   VPSIM_CHECK_LE(groups_, kMaxGroups);
-  nq_ = quantities_of(frame);
-  if (frame.order == ClassifyOrder::Pre) colour_of_voxel_ = ops::voxel_colour_table(frame, voxel_max);
+  VPSIM_CHECK_EQ(C, carries_colours(frame));
+  if constexpr (C) colour_of_voxel_ = ops::voxel_colour_table(frame, voxel_max);
 }
 
-template <int P>
-int Sequencer<P>::needed_entry(int section, int plane) const {
+template <int P, bool C>
+int Sequencer<P, C>::needed_entry(int section, int plane) const {
   const int t = frame_.slice_of(plane);
   int n = 1 << 30;
   for (int d = -1; d <= 2; ++d) n = std::min(n, loader_.entry(section, clamp_slice(frame_, t + d)));
   return n;
 }
 
-template <int P>
-void Sequencer<P>::tick(sim::Fifo<ColumnGroup<P>>& out) {
+template <int P, bool C>
+void Sequencer<P, C>::tick(sim::Fifo<ColumnGroup<P, C>>& out) {
   if (done() || take_stall(stalls, activity)) return;
   if (!out.can_push()) {
     ++activity.blocked;
@@ -81,7 +71,7 @@ void Sequencer<P>::tick(sim::Fifo<ColumnGroup<P>>& out) {
     on_chip_ = planes_read();
   }
   const int nj = frame_.pdims[1];
-  ColumnGroup<P>& c = column_;
+  ColumnGroup<P, C>& c = column_;
   c.pos = {section_, p, j_, g_, g_ == groups_ - 1, g_ == groups_ - 1 && j_ == nj};
   uint16_t v[4][P];  // per slice t-1 .. t+2: lane q's voxel of column col0 + g*P + q
   slices_.read_groups(g_, j_, slots_of_plane_, v);
@@ -92,7 +82,7 @@ void Sequencer<P>::tick(sim::Fifo<ColumnGroup<P>>& out) {
     x[kDiffK0][size_t(q)] = arith::central_difference(float(v[0][q]), float(v[2][q]));
     x[kDiffK1][size_t(q)] = arith::central_difference(float(v[1][q]), float(v[3][q]));
   }
-  if (nq_ == kQuantities)
+  if constexpr (C)
     for (int q = 0; q < P; ++q) {
       const arith::Rgba& a = colour_of_voxel_[v[1][q]];
       const arith::Rgba& b = colour_of_voxel_[v[2][q]];
@@ -117,31 +107,29 @@ void Sequencer<P>::tick(sim::Fifo<ColumnGroup<P>>& out) {
 
 // ---- InterpolateI ---------------------------------------------------------
 
-template <int P>
-inline const ColumnGroup<P>& InterpolateI<P>::lerp_i(const ColumnGroup<P>& c, const ColumnGroup<P>* next) {
+template <int P, bool C>
+inline auto InterpolateI<P, C>::lerp_i(const Group& c, const Group* next) -> const Group& {
   const float wi = plane_.of(frame_, c.pos.plane).wi;
-  ColumnGroup<P>& o = lerped_;
+  Group& o = lerped_;
   o.pos = c.pos;
   // Column i+1: the next lane; for the last lane the next group's first
   // (over the ring), or at the end of a beam the column itself (edge copies).
-  const ColumnGroup<P>& edge = next ? *next : c;
+  const Group& edge = next ? *next : c;
   const size_t edge_lane = next ? 0 : P - 1;
-  with_quantities(nq_, [&]<int N>() {  // the quantities in use; the others stay 0
-    std::array<std::array<float, P>, N> r;  // local, so that no store can alias a load
-    for (size_t k = 0; k < N; ++k) {
-      const auto& a = c.q[k];
-      std::array<float, P> b;
-      for (size_t q = 0; q + 1 < P; ++q) b[q] = a[q + 1];
-      b[P - 1] = edge.q[k][edge_lane];
-      r[k] = lerp_lanes(a, b, wi);
-    }
-    std::copy(r.begin(), r.end(), o.q.begin());
-  });
+  decltype(o.q) r;  // local, so that no store can alias a load
+  for (size_t k = 0; k < Group::kRows; ++k) {
+    const auto& a = c.q[k];
+    std::array<float, P> b;
+    for (size_t q = 0; q + 1 < P; ++q) b[q] = a[q + 1];
+    b[P - 1] = edge.q[k][edge_lane];
+    r[k] = lerp_lanes(a, b, wi);
+  }
+  o.q = r;
   return o;
 }
 
-template <int P>
-void InterpolateI<P>::tick(sim::Fifo<ColumnGroup<P>>& in, sim::Fifo<ColumnGroup<P>>& out) {
+template <int P, bool C>
+void InterpolateI<P, C>::tick(sim::Fifo<Group>& in, sim::Fifo<Group>& out) {
   if (take_stall(stalls, activity)) return;
   const bool have_next = in.can_pop();
   if (holding_) {
@@ -161,12 +149,8 @@ void InterpolateI<P>::tick(sim::Fifo<ColumnGroup<P>>& in, sim::Fifo<ColumnGroup<
     ++activity.starved;
     return;
   }
-  if (have_next) {  // only the quantities in use: lerp_i reads no others
-    const ColumnGroup<P>& c = in.front();
-    held_.pos = c.pos;
-    with_quantities(nq_, [&]<int N>() {
-      for (size_t k = 0; k < N; ++k) held_.q[k] = c.q[k];
-    });
+  if (have_next) {
+    held_ = in.front();
     in.drop();
     holding_ = true;
   }
@@ -174,25 +158,22 @@ void InterpolateI<P>::tick(sim::Fifo<ColumnGroup<P>>& in, sim::Fifo<ColumnGroup<
 
 // ---- InterpolateJK --------------------------------------------------------
 
-template <int P>
-InterpolateJK<P>::InterpolateJK(const sim::Clock& clock, const FrameSetup& frame, int groups, int quantities)
-    : frame_(frame), nq_(quantities),
-      beam_(clock, "interp.beam_fifo", size_t(groups) + 1, unsigned(32 * quantities * P)) {}
+template <int P, bool C>
+InterpolateJK<P, C>::InterpolateJK(const sim::Clock& clock, const FrameSetup& frame, int groups)
+    : frame_(frame), beam_(clock, "interp.beam_fifo", size_t(groups) + 1, unsigned(32 * ColumnGroup<P, C>::kRows * P)) {}
 
-template <int P>
-inline const SampleGroup<P>& InterpolateJK<P>::sample(const ColumnGroup<P>& lo, const ColumnGroup<P>& hi) {
+template <int P, bool C>
+inline const SampleGroup<P, C>& InterpolateJK<P, C>::sample(const ColumnGroup<P, C>& lo, const ColumnGroup<P, C>& hi) {
   const PlaneGeometry& g = plane_.of(frame_, lo.pos.plane);
-  SampleGroup<P>& s = sample_;
+  SampleGroup<P, C>& s = sample_;
   s.pos = lo.pos;
-  std::array<std::array<float, P>, kQuantities> b;  // lerped in j: the first nq_ quantities
-  with_quantities(nq_, [&]<int N>() {
-    for (int k = 0; k < N; ++k) b[size_t(k)] = lerp_lanes(lo.q[size_t(k)], hi.q[size_t(k)], g.wj);
-  });
+  decltype(lo.q) b;  // lerped in j
+  for (size_t k = 0; k < b.size(); ++k) b[k] = lerp_lanes(lo.q[k], hi.q[k], g.wj);
   for (int q = 0; q < P; ++q) {
     s.value[size_t(q)] = arith::between_slices(b[kValue0][size_t(q)], b[kValue1][size_t(q)], g.wk);
     s.grad_k[size_t(q)] = arith::between_slices(b[kDiffK0][size_t(q)], b[kDiffK1][size_t(q)], g.wk);
   }
-  if (nq_ == kQuantities)  // otherwise the colours stay 0
+  if constexpr (C)
     for (int q = 0; q < P; ++q) {
       const auto colour = [&](int k0) {
         return arith::Rgba{b[size_t(k0)][size_t(q)], b[size_t(k0 + 1)][size_t(q)], b[size_t(k0 + 2)][size_t(q)],
@@ -203,15 +184,15 @@ inline const SampleGroup<P>& InterpolateJK<P>::sample(const ColumnGroup<P>& lo, 
   return s;
 }
 
-template <int P>
-void InterpolateJK<P>::tick(sim::Fifo<ColumnGroup<P>>& in, sim::Fifo<SampleGroup<P>>& out) {
+template <int P, bool C>
+void InterpolateJK<P, C>::tick(sim::Fifo<ColumnGroup<P, C>>& in, sim::Fifo<SampleGroup<P, C>>& out) {
   if (take_stall(stalls, activity)) return;
   if (draining_) {  // beam Nj: its neighbour beyond is itself (edge copies)
     if (!out.can_push() || !beam_.can_pop()) {
       ++activity.blocked;
       return;
     }
-    const ColumnGroup<P>& a = beam_.front();
+    const ColumnGroup<P, C>& a = beam_.front();
     out.push(sample(a, a));
     if (a.pos.beam_last) draining_ = false;
     beam_.drop();
@@ -222,7 +203,7 @@ void InterpolateJK<P>::tick(sim::Fifo<ColumnGroup<P>>& in, sim::Fifo<SampleGroup
     ++activity.starved;
     return;
   }
-  const ColumnGroup<P>& a = in.front();
+  const ColumnGroup<P, C>& a = in.front();
   if (!beam_.can_push() || (a.pos.j >= 0 && !out.can_push())) {
     ++activity.blocked;
     return;
@@ -240,22 +221,21 @@ void InterpolateJK<P>::tick(sim::Fifo<ColumnGroup<P>>& in, sim::Fifo<SampleGroup
 
 // ---- Gradient -------------------------------------------------------------
 
-template <int P>
-Gradient<P>::Gradient(const sim::Clock& clock, const FrameSetup& frame, int groups)
+template <int P, bool C>
+Gradient<P, C>::Gradient(const sim::Clock& clock, const FrameSetup& frame, int groups)
     : frame_(frame), gradients_(ops::needs_gradient(frame)),
-      colours_(frame.order == ClassifyOrder::Pre),
       beam1_(clock, "gradient.beam_fifo1", size_t(groups) + 1, unsigned(64 * P)),
       beam2_(clock, "gradient.beam_fifo2", size_t(groups) + 1, unsigned(64 * P)) {}
 
-template <int P>
-inline const GradientGroup<P>& Gradient<P>::finish(float left, float right) {
-  const SampleGroup<P>& c = held_.centre;
-  GradientGroup<P>& o = finished_;
+template <int P, bool C>
+inline const GradientGroup<P, C>& Gradient<P, C>::finish(float left, float right) {
+  const SampleGroup<P, C>& c = held_.centre;
+  GradientGroup<P, C>& o = finished_;
   o.pos = c.pos;
   // Beams -1 and Nj only served as neighbours: the plane ends with beam Nj-1.
   o.pos.plane_last = o.pos.beam_last && o.pos.j == frame_.pdims[1] - 1;
   o.value = c.value;
-  if (colours_) o.colour = c.colour;  // otherwise 0, as upstream
+  if constexpr (C) o.colour = c.colour;
   if (!gradients_) return o;         // gradients 0
   for (int q = 0; q < P; ++q) {
     const float l = q > 0 ? c.value[size_t(q - 1)] : left;  // neighbours in i
@@ -270,15 +250,15 @@ inline const GradientGroup<P>& Gradient<P>::finish(float left, float right) {
 // Finishes the held group. Its neighbours in i come over the ring from the
 // groups before and after it; a missing one belongs to a halo column, whose
 // gradient is never used (the group's own edge value stands in).
-template <int P>
-inline void Gradient<P>::emit(sim::Fifo<GradientGroup<P>>& out, const float* next_first) {
+template <int P, bool C>
+inline void Gradient<P, C>::emit(sim::Fifo<GradientGroup<P, C>>& out, const float* next_first) {
   const auto& v = held_.centre.value;
   out.push(finish(has_prev_ ? prev_last_ : v[0], next_first ? *next_first : v[P - 1]));
   holding_ = false;
 }
 
-template <int P>
-void Gradient<P>::tick(sim::Fifo<SampleGroup<P>>& in, sim::Fifo<GradientGroup<P>>& out) {
+template <int P, bool C>
+void Gradient<P, C>::tick(sim::Fifo<SampleGroup<P, C>>& in, sim::Fifo<GradientGroup<P, C>>& out) {
   if (take_stall(stalls, activity)) return;
   if (holding_ && held_.centre.pos.beam_last) {  // the beam's last group needs no right neighbour
     if (!out.can_push()) {
@@ -304,7 +284,7 @@ void Gradient<P>::tick(sim::Fifo<SampleGroup<P>>& in, sim::Fifo<GradientGroup<P>
     ++activity.starved;
     return;
   }
-  const SampleGroup<P>& above = in.front();
+  const SampleGroup<P, C>& above = in.front();
   const int j = above.pos.j;
   if (j == -1) {
     if (!beam1_.can_push()) {
@@ -329,7 +309,7 @@ void Gradient<P>::tick(sim::Fifo<SampleGroup<P>>& in, sim::Fifo<GradientGroup<P>
       return;
     }
     // The new centre (beam j-1) is the held group's right neighbour in i.
-    const SampleGroup<P>& centre = beam1_.front();
+    const SampleGroup<P, C>& centre = beam1_.front();
     if (holding_) {
       emit(out, &centre.value[0]);
       has_prev_ = true;
@@ -341,7 +321,7 @@ void Gradient<P>::tick(sim::Fifo<SampleGroup<P>>& in, sim::Fifo<GradientGroup<P>
     held_.centre.pos = centre.pos;
     held_.centre.value = centre.value;
     held_.centre.grad_k = centre.grad_k;
-    if (colours_) held_.centre.colour = centre.colour;
+    if constexpr (C) held_.centre.colour = centre.colour;
     held_.above.value = above.value;
     holding_ = true;
     beam1_.drop();
@@ -356,8 +336,8 @@ void Gradient<P>::tick(sim::Fifo<SampleGroup<P>>& in, sim::Fifo<GradientGroup<P>
 
 // ---- Shader ---------------------------------------------------------------
 
-template <int P>
-void Shader<P>::tick(sim::Fifo<GradientGroup<P>>& in, sim::Fifo<ShadedGroup<P>>& out) {
+template <int P, bool C>
+void Shader<P, C>::tick(sim::Fifo<GradientGroup<P, C>>& in, sim::Fifo<ShadedGroup<P>>& out) {
   if (take_stall(stalls, activity)) return;
   if (!in.can_pop()) {
     ++activity.starved;
@@ -367,7 +347,7 @@ void Shader<P>::tick(sim::Fifo<GradientGroup<P>>& in, sim::Fifo<ShadedGroup<P>>&
     ++activity.blocked;
     return;
   }
-  const GradientGroup<P>& g = in.front();
+  const GradientGroup<P, C>& g = in.front();
   const PlaneGeometry& pg = plane_.of(frame_, g.pos.plane);
   ShadedGroup<P> o;
   o.pos = g.pos;
@@ -392,8 +372,11 @@ void Shader<P>::tick(sim::Fifo<GradientGroup<P>>& in, sim::Fifo<ShadedGroup<P>>&
     const float w = cropped_ ? ops::visibility(frame_, pg.pos_i(col0 + q - pg.shift_i), pg.pos_j(v), pg.pos_k) : 1.0f;
     o.weight[size_t(q)] = w;
     if (!alpha_ || w == 0.0f) continue;
-    arith::Rgba c =
-        post_ ? ops::classify_post(frame_, g.value[size_t(q)]) : g.colour[size_t(q)];
+    arith::Rgba c;  // classified upstream (pre) or here (post)
+    if constexpr (C)
+      c = g.colour[size_t(q)];
+    else
+      c = ops::classify_post(frame_, g.value[size_t(q)]);
     // The hardware shades every such sample; the host skips the arithmetic for
     // the golden's transparent black ones: shading them gives zeros, and a zero
     // colour composites to no change (as the golden, which skips them).
@@ -408,13 +391,13 @@ void Shader<P>::tick(sim::Fifo<GradientGroup<P>>& in, sim::Fifo<ShadedGroup<P>>&
   ++activity.busy;
 }
 
-// Every stage for every P the chip is built for (kLaneCounts).
-#define VPSIM_STAGES_FOR(P)          \
-  template class Sequencer<P>;       \
-  template class InterpolateI<P>;    \
-  template class InterpolateJK<P>;   \
-  template class Gradient<P>;        \
-  template class Shader<P>;
+// Every stage for every P the chip is built for (kLaneCounts), with and without colours.
+#define VPSIM_STAGES_FOR(P)                                                                 \
+  template class Sequencer<P, false>;     template class Sequencer<P, true>;     \
+  template class InterpolateI<P, false>;  template class InterpolateI<P, true>;  \
+  template class InterpolateJK<P, false>; template class InterpolateJK<P, true>; \
+  template class Gradient<P, false>;      template class Gradient<P, true>;      \
+  template class Shader<P, false>;        template class Shader<P, true>;
 VPSIM_STAGES_FOR(1)
 VPSIM_STAGES_FOR(2)
 VPSIM_STAGES_FOR(4)

@@ -4,8 +4,9 @@
 // (beam FIFOs in j, the ring in i), classification/shading, and compositing
 // (hwmodel/compositor.h). Every value is computed by the golden's functions
 // (golden/arith.h, golden/sample_ops.h) with the operands the golden uses.
-// Each stage is a template on P, the lane count (hwmodel/groups.h); the
-// definitions live in pipelines.cpp, instantiated for every P of kLaneCounts.
+// Each stage is a template on P, the lane count, and C, whether its groups
+// carry pre-classified colours (hwmodel/groups.h); the definitions live in
+// pipelines.cpp, instantiated for every P of kLaneCounts and both C.
 #pragma once
 
 #include <optional>
@@ -19,24 +20,21 @@
 
 namespace vpsim::hw {
 
-// The quantities of ColumnGroup a frame uses: colours only with pre-classification.
-inline int quantities_of(const FrameSetup& f) {
-  return f.order == ClassifyOrder::Pre ? kQuantities : kValueQuantities;
-}
+// The chip's C for a frame: colours travel with the samples only with pre-classification.
+inline bool carries_colours(const FrameSetup& f) { return f.order == ClassifyOrder::Pre; }
 
 // Walks sections, then planes (in compositing order), beams -1 .. Nj and the
 // section's groups of the sample grid; when the four slices a plane needs are
 // on chip, reads each lane's column from them: V(t), V(t+1), Dk(t), Dk(t+1)
 // [, colours of V(t), V(t+1)].
-template <int P>
+template <int P, bool C>
 class Sequencer {
  public:
   Sequencer(const FrameSetup& frame, SliceMemory& slices, SliceLoader& loader, const std::vector<int>& plane_order,
             int sections, uint32_t voxel_max);
-  void tick(sim::Fifo<ColumnGroup<P>>& out);
+  void tick(sim::Fifo<ColumnGroup<P, C>>& out);
   bool done() const { return section_ == sections_; }
   int planes_read() const { return section_ * int(planes_.size()) + plane_index_; }  // over all sections
-  int quantities() const { return nq_; }
   // For traces: the plane being issued (-1 when done), its beam j and group g.
   int plane() const { return done() ? -1 : planes_[size_t(plane_index_)]; }
   int section() const { return section_; }  // index in processing order; sections when done
@@ -48,12 +46,12 @@ class Sequencer {
  private:
   int needed_entry(int section, int plane) const;  // the first loader entry a plane needs
   const FrameSetup& frame_;
-  int groups_, nq_, sections_;
+  int groups_, sections_;
   SliceMemory& slices_;
   SliceLoader& loader_;
   std::vector<int> planes_;
-  std::vector<arith::Rgba> colour_of_voxel_;  // pre-classification LUT
-  ColumnGroup<P> column_{};                   // the group being built (unused quantities stay 0)
+  std::vector<arith::Rgba> colour_of_voxel_;  // pre-classification LUT (C only)
+  ColumnGroup<P, C> column_{};                // the group being built
   int section_ = 0, plane_index_ = 0, j_ = -1, g_ = 0;
   int on_chip_ = -1;             // planes_read() whose four slices were found on chip
   int slots_of_plane_[4] = {};   // the slots of its slices t-1 .. t+2 (clamped)
@@ -61,44 +59,43 @@ class Sequencer {
 
 // Lerp in i: lane q needs column i+1, which lane q+1 holds; the last lane
 // gets lane 0's column of the next group over the ring, one group later.
-template <int P>
+template <int P, bool C>
 class InterpolateI {
  public:
-  explicit InterpolateI(const FrameSetup& frame) : frame_(frame), nq_(quantities_of(frame)) {}
-  void tick(sim::Fifo<ColumnGroup<P>>& in, sim::Fifo<ColumnGroup<P>>& out);
+  explicit InterpolateI(const FrameSetup& frame) : frame_(frame) {}
+  void tick(sim::Fifo<ColumnGroup<P, C>>& in, sim::Fifo<ColumnGroup<P, C>>& out);
   Activity activity;
   std::optional<sim::StallInjector> stalls;
 
  private:
   // Inlined (as sample, finish and emit): called once per busy cycle, and a call
   // saving and restoring every register costs more than its loop overhead.
-  [[gnu::always_inline]] const ColumnGroup<P>& lerp_i(const ColumnGroup<P>& c, const ColumnGroup<P>* next);
+  using Group = ColumnGroup<P, C>;
+  [[gnu::always_inline]] const Group& lerp_i(const Group& c, const Group* next);
   const FrameSetup& frame_;
-  int nq_;
   PlaneRegisters plane_;
   bool holding_ = false;
-  ColumnGroup<P> held_{};    // valid while holding_ (its first nq_ quantities)
-  ColumnGroup<P> lerped_{};  // lerp_i's result (unused quantities stay 0)
+  Group held_{};    // valid while holding_
+  Group lerped_{};  // lerp_i's result
 };
 
 // Lerp in j against the previous beam (a beam FIFO of one beam of groups),
 // then between slices: the plane's samples of beams -1 .. Nj.
-template <int P>
+template <int P, bool C>
 class InterpolateJK {
  public:
-  InterpolateJK(const sim::Clock& clock, const FrameSetup& frame, int groups, int quantities);
-  void tick(sim::Fifo<ColumnGroup<P>>& in, sim::Fifo<SampleGroup<P>>& out);
-  sim::Fifo<ColumnGroup<P>>& beam_fifo() { return beam_; }
+  InterpolateJK(const sim::Clock& clock, const FrameSetup& frame, int groups);
+  void tick(sim::Fifo<ColumnGroup<P, C>>& in, sim::Fifo<SampleGroup<P, C>>& out);
+  sim::Fifo<ColumnGroup<P, C>>& beam_fifo() { return beam_; }
   Activity activity;
   std::optional<sim::StallInjector> stalls;
 
  private:
-  [[gnu::always_inline]] const SampleGroup<P>& sample(const ColumnGroup<P>& lo, const ColumnGroup<P>& hi);
+  [[gnu::always_inline]] const SampleGroup<P, C>& sample(const ColumnGroup<P, C>& lo, const ColumnGroup<P, C>& hi);
   const FrameSetup& frame_;
-  int nq_;
   PlaneRegisters plane_;
-  SampleGroup<P> sample_{};  // sample's result (colours stay 0 without pre-classification)
-  sim::Fifo<ColumnGroup<P>> beam_;
+  SampleGroup<P, C> sample_{};  // sample's result
+  sim::Fifo<ColumnGroup<P, C>> beam_;
   bool draining_ = false;  // emitting the plane's last beam (its j+1 neighbour is itself)
 };
 
@@ -106,12 +103,12 @@ class InterpolateJK {
 // before and after), k interpolated upstream. Emits beams 0 .. Nj-1.
 // Beam FIFO 1 holds beam j (the next centres), beam FIFO 2 beam j-1, which
 // serves only as a j-neighbour: its sample values.
-template <int P>
+template <int P, bool C>
 class Gradient {
  public:
   Gradient(const sim::Clock& clock, const FrameSetup& frame, int groups);
-  void tick(sim::Fifo<SampleGroup<P>>& in, sim::Fifo<GradientGroup<P>>& out);
-  sim::Fifo<SampleGroup<P>>& beam1() { return beam1_; }
+  void tick(sim::Fifo<SampleGroup<P, C>>& in, sim::Fifo<GradientGroup<P, C>>& out);
+  sim::Fifo<SampleGroup<P, C>>& beam1() { return beam1_; }
   sim::Fifo<BeamValues<P>>& beam2() { return beam2_; }
   Activity activity;
   std::optional<sim::StallInjector> stalls;
@@ -119,15 +116,15 @@ class Gradient {
  private:
   struct Held {  // a centre group with its neighbours in j, waiting for its right neighbour in i
     BeamValues<P> below, above;
-    SampleGroup<P> centre;
+    SampleGroup<P, C> centre;
   };
   // `left`, `right`: the sample values beside lanes 0 and P-1 (over the ring).
-  [[gnu::always_inline]] const GradientGroup<P>& finish(float left, float right);
-  [[gnu::always_inline]] void emit(sim::Fifo<GradientGroup<P>>& out, const float* next_first);
+  [[gnu::always_inline]] const GradientGroup<P, C>& finish(float left, float right);
+  [[gnu::always_inline]] void emit(sim::Fifo<GradientGroup<P, C>>& out, const float* next_first);
   const FrameSetup& frame_;
-  bool gradients_, colours_;
-  GradientGroup<P> finished_{};  // finish's result (zero gradients without gradients_, colours without colours_)
-  sim::Fifo<SampleGroup<P>> beam1_;
+  bool gradients_;
+  GradientGroup<P, C> finished_{};  // finish's result (zero gradients without gradients_)
+  sim::Fifo<SampleGroup<P, C>> beam1_;
   sim::Fifo<BeamValues<P>> beam2_;
   int drain_ = 0;  // groups of the last two beams to discard (in one cycle)
   bool holding_ = false;
@@ -140,15 +137,15 @@ class Gradient {
 // with crop/clip visibility from the fixed-point position registers. A lane
 // holds a sample if its ray meets the volume there and its column is one of
 // the section's outputs (the halo columns only served as neighbours).
-template <int P>
+template <int P, bool C>
 class Shader {
  public:
   Shader(const FrameSetup& frame, const std::vector<Section>& sections)
       : frame_(frame), sections_(sections),
         alpha_(ops::alpha_mode(frame.mode) && frame.order != ClassifyOrder::Preintegrated),
-        cropped_(frame.crop || !frame.clips.empty()), post_(frame.order == ClassifyOrder::Post) {}
+        cropped_(frame.crop || !frame.clips.empty()) {}
   // Flattened: the per-sample operations (golden/sample_ops.h) inline into the lane loop.
-  [[gnu::flatten]] void tick(sim::Fifo<GradientGroup<P>>& in, sim::Fifo<ShadedGroup<P>>& out);
+  [[gnu::flatten]] void tick(sim::Fifo<GradientGroup<P, C>>& in, sim::Fifo<ShadedGroup<P>>& out);
   Activity activity;
   uint64_t lut_reads = 0, shaded = 0;
   std::optional<sim::StallInjector> stalls;
@@ -158,7 +155,6 @@ class Shader {
   const std::vector<Section>& sections_;
   bool alpha_;    // classified and shaded here (preintegration shades in the compositor)
   bool cropped_;  // crop or clip planes; else every sample's visibility is 1
-  bool post_;     // post-classification (else the colours come classified)
   PlaneRegisters plane_;
 };
 
