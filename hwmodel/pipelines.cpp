@@ -71,7 +71,7 @@ void Sequencer<P, C>::tick(sim::Fifo<ColumnGroup<P, C>>& out) {
     on_chip_ = planes_read();
   }
   const int nj = frame_.pdims[1];
-  ColumnGroup<P, C>& c = column_;
+  ColumnGroup<P, C>& c = out.push_slot();
   c.pos = {section_, p, j_, g_, g_ == groups_ - 1, g_ == groups_ - 1 && j_ == nj};
   uint16_t v[4][P];  // per slice t-1 .. t+2: lane q's voxel of column col0 + g*P + q
   slices_.read_groups(g_, j_, slots_of_plane_, v);
@@ -92,7 +92,6 @@ void Sequencer<P, C>::tick(sim::Fifo<ColumnGroup<P, C>>& out) {
         x[size_t(kColour1 + k)][size_t(q)] = cb[k];
       }
     }
-  out.push(c);
   ++activity.busy;
   if (++g_ < groups_) return;
   g_ = 0;
@@ -108,9 +107,8 @@ void Sequencer<P, C>::tick(sim::Fifo<ColumnGroup<P, C>>& out) {
 // ---- InterpolateI ---------------------------------------------------------
 
 template <int P, bool C>
-inline auto InterpolateI<P, C>::lerp_i(const Group& c, const Group* next) -> const Group& {
+inline void InterpolateI<P, C>::lerp_i(const Group& c, const Group* next, Group& o) {
   const float wi = plane_.of(frame_, c.pos.plane).wi;
-  Group& o = lerped_;
   o.pos = c.pos;
   // Column i+1: the next lane; for the last lane the next group's first
   // (over the ring), or at the end of a beam the column itself (edge copies).
@@ -125,7 +123,6 @@ inline auto InterpolateI<P, C>::lerp_i(const Group& c, const Group* next) -> con
     r[k] = lerp_lanes(a, b, wi);
   }
   o.q = r;
-  return o;
 }
 
 template <int P, bool C>
@@ -142,7 +139,7 @@ void InterpolateI<P, C>::tick(sim::Fifo<Group>& in, sim::Fifo<Group>& out) {
       ++activity.blocked;
       return;
     }
-    out.push(lerp_i(held_, last ? nullptr : &in.front()));
+    lerp_i(held_, last ? nullptr : &in.front(), out.push_slot());
     ++activity.busy;
     holding_ = false;
   } else if (!have_next) {
@@ -163,9 +160,9 @@ InterpolateJK<P, C>::InterpolateJK(const sim::Clock& clock, const FrameSetup& fr
     : frame_(frame), beam_(clock, "interp.beam_fifo", size_t(groups) + 1, unsigned(32 * ColumnGroup<P, C>::kRows * P)) {}
 
 template <int P, bool C>
-inline const SampleGroup<P, C>& InterpolateJK<P, C>::sample(const ColumnGroup<P, C>& lo, const ColumnGroup<P, C>& hi) {
+inline void InterpolateJK<P, C>::sample(const ColumnGroup<P, C>& lo, const ColumnGroup<P, C>& hi,
+                                        SampleGroup<P, C>& s) {
   const PlaneGeometry& g = plane_.of(frame_, lo.pos.plane);
-  SampleGroup<P, C>& s = sample_;
   s.pos = lo.pos;
   decltype(lo.q) b;  // lerped in j
   for (size_t k = 0; k < b.size(); ++k) b[k] = lerp_lanes(lo.q[k], hi.q[k], g.wj);
@@ -181,7 +178,6 @@ inline const SampleGroup<P, C>& InterpolateJK<P, C>::sample(const ColumnGroup<P,
       };
       s.colour[size_t(q)] = arith::between_slices(colour(kColour0), colour(kColour1), g.wk);
     }
-  return s;
 }
 
 template <int P, bool C>
@@ -193,7 +189,7 @@ void InterpolateJK<P, C>::tick(sim::Fifo<ColumnGroup<P, C>>& in, sim::Fifo<Sampl
       return;
     }
     const ColumnGroup<P, C>& a = beam_.front();
-    out.push(sample(a, a));
+    sample(a, a, out.push_slot());
     if (a.pos.beam_last) draining_ = false;
     beam_.drop();
     ++activity.busy;
@@ -210,7 +206,7 @@ void InterpolateJK<P, C>::tick(sim::Fifo<ColumnGroup<P, C>>& in, sim::Fifo<Sampl
   }
   if (a.pos.j >= 0) {
     VPSIM_CHECK(beam_.can_pop());
-    out.push(sample(beam_.front(), a));
+    sample(beam_.front(), a, out.push_slot());
     beam_.drop();
   }
   draining_ = a.pos.plane_last;
@@ -228,15 +224,17 @@ Gradient<P, C>::Gradient(const sim::Clock& clock, const FrameSetup& frame, int g
       beam2_(clock, "gradient.beam_fifo2", size_t(groups) + 1, unsigned(64 * P)) {}
 
 template <int P, bool C>
-inline const GradientGroup<P, C>& Gradient<P, C>::finish(float left, float right) {
+inline void Gradient<P, C>::finish(float left, float right, GradientGroup<P, C>& o) {
   const SampleGroup<P, C>& c = held_.centre;
-  GradientGroup<P, C>& o = finished_;
   o.pos = c.pos;
   // Beams -1 and Nj only served as neighbours: the plane ends with beam Nj-1.
   o.pos.plane_last = o.pos.beam_last && o.pos.j == frame_.pdims[1] - 1;
   o.value = c.value;
   if constexpr (C) o.colour = c.colour;
-  if (!gradients_) return o;         // gradients 0
+  if (!gradients_) {
+    o.gradient.fill({});
+    return;
+  }
   for (int q = 0; q < P; ++q) {
     const float l = q > 0 ? c.value[size_t(q - 1)] : left;  // neighbours in i
     const float r = q + 1 < P ? c.value[size_t(q + 1)] : right;
@@ -244,7 +242,6 @@ inline const GradientGroup<P, C>& Gradient<P, C>::finish(float left, float right
     const float gj = arith::central_difference(held_.below.value[size_t(q)], held_.above.value[size_t(q)]);
     o.gradient[size_t(q)] = arith::physical_gradient(gi, gj, c.grad_k[size_t(q)], frame_.inv_spacing);
   }
-  return o;
 }
 
 // Finishes the held group. Its neighbours in i come over the ring from the
@@ -253,7 +250,7 @@ inline const GradientGroup<P, C>& Gradient<P, C>::finish(float left, float right
 template <int P, bool C>
 inline void Gradient<P, C>::emit(sim::Fifo<GradientGroup<P, C>>& out, const float* next_first) {
   const auto& v = held_.centre.value;
-  out.push(finish(has_prev_ ? prev_last_ : v[0], next_first ? *next_first : v[P - 1]));
+  finish(has_prev_ ? prev_last_ : v[0], next_first ? *next_first : v[P - 1], out.push_slot());
   holding_ = false;
 }
 
@@ -349,8 +346,9 @@ void Shader<P, C>::tick(sim::Fifo<GradientGroup<P, C>>& in, sim::Fifo<ShadedGrou
   }
   const GradientGroup<P, C>& g = in.front();
   const PlaneGeometry& pg = plane_.of(frame_, g.pos.plane);
-  ShadedGroup<P> o;
+  ShadedGroup<P>& o = out.push_slot();
   o.pos = g.pos;
+  o.valid = 0;
   o.value = g.value;
   o.gradient = g.gradient;
   o.weight.fill(0);  // lanes outside the volume or the section: weight 0, no colour
@@ -387,7 +385,6 @@ void Shader<P, C>::tick(sim::Fifo<GradientGroup<P, C>>& in, sim::Fifo<ShadedGrou
   lut_reads += classified;
   shaded += classified;
   in.drop();
-  out.push(o);
   ++activity.busy;
 }
 

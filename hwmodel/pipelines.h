@@ -51,7 +51,6 @@ class Sequencer {
   SliceLoader& loader_;
   std::vector<int> planes_;
   std::vector<arith::Rgba> colour_of_voxel_;  // pre-classification LUT (C only)
-  ColumnGroup<P, C> column_{};                // the group being built
   int section_ = 0, plane_index_ = 0, j_ = -1, g_ = 0;
   int on_chip_ = -1;             // planes_read() whose four slices were found on chip
   int slots_of_plane_[4] = {};   // the slots of its slices t-1 .. t+2 (clamped)
@@ -71,12 +70,12 @@ class InterpolateI {
   // Inlined (as sample, finish and emit): called once per busy cycle, and a call
   // saving and restoring every register costs more than its loop overhead.
   using Group = ColumnGroup<P, C>;
-  [[gnu::always_inline]] const Group& lerp_i(const Group& c, const Group* next);
+  // Into `o`, a slot of the output link (every stage writes its output in place).
+  [[gnu::always_inline]] void lerp_i(const Group& c, const Group* next, Group& o);
   const FrameSetup& frame_;
   PlaneRegisters plane_;
   bool holding_ = false;
-  Group held_{};    // valid while holding_
-  Group lerped_{};  // lerp_i's result
+  Group held_{};  // valid while holding_
 };
 
 // Lerp in j against the previous beam (a beam FIFO of one beam of groups),
@@ -91,10 +90,9 @@ class InterpolateJK {
   std::optional<sim::StallInjector> stalls;
 
  private:
-  [[gnu::always_inline]] const SampleGroup<P, C>& sample(const ColumnGroup<P, C>& lo, const ColumnGroup<P, C>& hi);
+  [[gnu::always_inline]] void sample(const ColumnGroup<P, C>& lo, const ColumnGroup<P, C>& hi, SampleGroup<P, C>& s);
   const FrameSetup& frame_;
   PlaneRegisters plane_;
-  SampleGroup<P, C> sample_{};  // sample's result
   sim::Fifo<ColumnGroup<P, C>> beam_;
   bool draining_ = false;  // emitting the plane's last beam (its j+1 neighbour is itself)
 };
@@ -119,11 +117,10 @@ class Gradient {
     SampleGroup<P, C> centre;
   };
   // `left`, `right`: the sample values beside lanes 0 and P-1 (over the ring).
-  [[gnu::always_inline]] const GradientGroup<P, C>& finish(float left, float right);
+  [[gnu::always_inline]] void finish(float left, float right, GradientGroup<P, C>& o);
   [[gnu::always_inline]] void emit(sim::Fifo<GradientGroup<P, C>>& out, const float* next_first);
   const FrameSetup& frame_;
   bool gradients_;
-  GradientGroup<P, C> finished_{};  // finish's result (zero gradients without gradients_)
   sim::Fifo<SampleGroup<P, C>> beam1_;
   sim::Fifo<BeamValues<P>> beam2_;
   int drain_ = 0;  // groups of the last two beams to discard (in one cycle)

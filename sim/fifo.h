@@ -76,6 +76,10 @@ class Fifo {
   // By reference: an entry is copied once, into its slot.
   void push(const T& v) { place() = v; }
   void push(T&& v) { place() = std::move(v); }
+  // A push whose entry the producer writes in place, with no copy through a
+  // buffer of its own: the slot still holds an old entry, so the producer writes
+  // every field, within its tick (the entry is visible from a later cycle).
+  [[nodiscard]] T& push_slot() { return place(); }
 
  private:
   // Claims the tail slot for a push and returns where its value goes.

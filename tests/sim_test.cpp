@@ -113,6 +113,21 @@ TEST(Fifo, LatencyDelaysVisibilityNotSpace) {
             "");
 }
 
+TEST(Fifo, PushSlotIsAPushWrittenInPlace) {
+  Clock clock;
+  Fifo<int> f(clock, "t.f", 2, 32);
+  f.push_slot() = 4;
+  EXPECT_EQ(f.size(), 1u);
+  EXPECT_FALSE(f.can_pop());  // visible next cycle, as a push
+  f.push_slot() = 5;
+  EXPECT_PRED2(contains, error_of([&] { (void)f.push_slot(); }), "push into a full fifo");
+  ++clock.now;
+  EXPECT_EQ(f.pop(), 4);
+  EXPECT_EQ(f.pop(), 5);
+  EXPECT_EQ(f.pushes(), 2u);
+  EXPECT_EQ(f.peak_occupancy(), 2u);
+}
+
 TEST(Fifo, PopFreesSpaceOnlyNextCycle) {
   Clock clock;
   Fifo<int> f(clock, "t.f", 2, 8);
