@@ -36,13 +36,14 @@ class Fifo {
  public:
   Fifo(const Clock& clock, std::string name, size_t capacity, unsigned bits_per_entry, unsigned latency = 1)
       : clock_(&clock), name_(std::move(name)), capacity_(uint32_t(capacity)), latency_(latency),
-        storage_bits_(uint64_t(capacity) * bits_per_entry), ring_(capacity) {
+        full_after_(kFull + latency), storage_bits_(uint64_t(capacity) * bits_per_entry), ring_(capacity) {
     if (capacity == 0 || capacity > (size_t(1) << 31))
       throw SimError("fifo '" + name_ + "': capacity " + std::to_string(capacity) + " is not in [1, 2^31]");
     if (latency == 0 || latency > (1u << 30))
       throw SimError("fifo '" + name_ + "': latency " + std::to_string(latency) + " is not in [1, 2^30]");
     first_ = head_ = tail_ = ring_.data();
     end_ = first_ + capacity;
+    probe_ = end_ - 1;  // peak 0
   }
   Fifo(const Fifo&) = delete;
   Fifo& operator=(const Fifo&) = delete;
@@ -86,19 +87,22 @@ class Fifo {
   T& place() {
     if (!can_push()) fail_full();
     Slot& s = *tail_;
-    s.ready = kFull | (clock_->now + latency_);  // visible L cycles on
+    s.ready = clock_->now + full_after_;  // full, visible L cycles on
     tail_ = next(tail_);
     ++pushes_;
-    // Free slots ready for a push are a prefix of the ring from the tail (pops go in
-    // ring order; full slots follow). More than peak_ slots are in use iff the slot
-    // C - peak_ - 1 after the tail is not among them: one load; used() only when the
-    // peak grows, at most C times.
-    if (peak_ < capacity_) {
-      size_t j = size_t(tail_ - first_) + (capacity_ - 1 - size_t(peak_));
-      if (j >= capacity_) j -= capacity_;
-      if (first_[j].ready > clock_->now) peak_ = used();
-    }
+    if (probe_) track_peak();
     return s.value;
+  }
+  // Free slots ready for a push are a prefix of the ring from the tail (pops go in
+  // ring order; full slots follow). More than peak_ slots are in use iff probe_, the
+  // slot C - peak_ - 1 after the tail, is not among them: it moves with the tail, so
+  // a push costs one step and one load; used() only when the peak grows, at most C
+  // times. At peak C nothing is tracked any more: probe_ is null.
+  void track_peak() {
+    probe_ = next(probe_);
+    if (probe_->ready <= clock_->now) return;
+    peak_ = used();
+    probe_ = peak_ < capacity_ ? slot_after(tail_, capacity_ - 1 - size_t(peak_)) : nullptr;
   }
 
  public:
@@ -145,6 +149,10 @@ class Fifo {
 
   // Slot pointers rather than indices: no multiply by the slot size per access.
   Slot* next(Slot* s) const { return ++s == end_ ? first_ : s; }
+  Slot* slot_after(Slot* s, size_t k) const {  // k < capacity
+    size_t j = size_t(s - first_) + k;
+    return first_ + (j >= capacity_ ? j - capacity_ : j);
+  }
   // Slots in use this cycle: entries held + slots popped this cycle. The latter are
   // the free slots just before the head that are ready next cycle (pops go in ring
   // order), so this reads one slot per pop of this cycle, usually 0 or 1.
@@ -177,12 +185,14 @@ class Fifo {
   std::string name_;
   uint32_t capacity_;
   unsigned latency_;  // cycles from a push to the entry's visibility
+  uint64_t full_after_;  // kFull + latency_: cycles stay far below 2^63, so no carry
   uint64_t storage_bits_;
   std::vector<Slot> ring_;
   Slot* first_;  // ring_.data(): fixed, the ring never resizes
   Slot* end_;
   Slot* head_;  // oldest entry
   Slot* tail_;  // next slot to fill
+  Slot* probe_;  // C - peak_ - 1 slots after the tail, null at peak C (see track_peak)
   uint64_t pushes_ = 0, pops_ = 0, peak_ = 0;
 };
 
