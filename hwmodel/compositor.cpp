@@ -210,7 +210,7 @@ void Compositor<P>::tick(sim::Fifo<ShadedGroup<P>>& in) {
   bool composited = false;
   if (stalls && stalls->stall()) {
     ++activity.stalled;
-  } else if (!usable(in, clock_.now)) {
+  } else if (!in.can_pop()) {  // visible once the shader's latency has passed (the link's)
     ++activity.starved;
   } else if (const ShadedGroup<P>& g = in.front(); g.pos.section == section_ || !finishing_) {
     if (g.pos.section != section_ || g.pos.plane != plane_) start_plane(g.pos.section, g.pos.plane);

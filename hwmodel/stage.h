@@ -12,14 +12,6 @@
 
 namespace vpsim::hw {
 
-// A link's front group is usable once its producer's latency has passed: the
-// link FIFO's visibility latency (chip.cpp), so a plain can_pop(). The cycle
-// argument stays for the callers that pass it.
-template <class G>
-bool usable(const sim::Fifo<G>& f, uint64_t /*now*/) {
-  return f.can_pop();
-}
-
 // Why a unit did not work in a cycle: the usual busy / starved / blocked split.
 struct Activity {
   uint64_t busy = 0;     // did its work
