@@ -6,6 +6,8 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
+#include <bit>
 #include <cstdint>
 #include <limits>
 #include <vector>
@@ -68,8 +70,13 @@ inline Rgba modulate_and_shade(const FrameSetup& f, Rgba c, const Vec3f& grad) {
 }
 
 // A fully transparent black sample stays exactly zero through modulation,
-// shading and compositing: skipping it changes no bit.
-inline bool transparent_black(const Rgba& c) { return c.r == 0.0f && c.g == 0.0f && c.b == 0.0f && c.a == 0.0f; }
+// shading and compositing: skipping it changes no bit. On the bits: a float is
+// +-0 iff its bits but the sign are zero, so four ORs and no compare per channel
+// (most samples of a frame are such).
+inline bool transparent_black(const Rgba& c) {
+  const auto bits = std::bit_cast<std::array<uint32_t, 4>>(c);
+  return ((bits[0] | bits[1] | bits[2] | bits[3]) << 1) == 0;
+}
 
 inline bool alpha_mode(CompositeMode m) { return m == CompositeMode::FrontToBack || m == CompositeMode::BackToFront; }
 
