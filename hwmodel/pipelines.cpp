@@ -75,12 +75,16 @@ void Sequencer<P, C>::tick(sim::Fifo<ColumnGroup<P, C>>& out) {
   c.pos = {section_, p, j_, g_, g_ == groups_ - 1, g_ == groups_ - 1 && j_ == nj};
   uint16_t v[4][P];  // per slice t-1 .. t+2: lane q's voxel of column col0 + g*P + q
   slices_.read_groups(g_, j_, slots_of_plane_, v);
+  // Each voxel converted once, as whole lane vectors (a local, so no store aliases them).
+  std::array<std::array<float, P>, 4> f;
+  for (size_t s = 0; s < 4; ++s)
+    for (size_t q = 0; q < P; ++q) f[s][q] = float(v[s][q]);
   auto& x = c.q;
-  for (int q = 0; q < P; ++q) {
-    x[kValue0][size_t(q)] = float(v[1][q]);
-    x[kValue1][size_t(q)] = float(v[2][q]);
-    x[kDiffK0][size_t(q)] = arith::central_difference(float(v[0][q]), float(v[2][q]));
-    x[kDiffK1][size_t(q)] = arith::central_difference(float(v[1][q]), float(v[3][q]));
+  x[kValue0] = f[1];
+  x[kValue1] = f[2];
+  for (size_t q = 0; q < P; ++q) {
+    x[kDiffK0][q] = arith::central_difference(f[0][q], f[2][q]);
+    x[kDiffK1][q] = arith::central_difference(f[1][q], f[3][q]);
   }
   if constexpr (C)
     for (int q = 0; q < P; ++q) {
