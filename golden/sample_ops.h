@@ -71,11 +71,12 @@ inline Rgba modulate_and_shade(const FrameSetup& f, Rgba c, const Vec3f& grad) {
 
 // A fully transparent black sample stays exactly zero through modulation,
 // shading and compositing: skipping it changes no bit. On the bits: a float is
-// +-0 iff its bits but the sign are zero, so four ORs and no compare per channel
-// (most samples of a frame are such).
+// +-0 iff its bits but the sign are zero; tested as two 64-bit words (two
+// channels each), which lets a vector of the four stay a vector (most samples
+// of a frame are such).
 inline bool transparent_black(const Rgba& c) {
-  const auto bits = std::bit_cast<std::array<uint32_t, 4>>(c);
-  return ((bits[0] | bits[1] | bits[2] | bits[3]) << 1) == 0;
+  const auto bits = std::bit_cast<std::array<uint64_t, 2>>(c);
+  return ((bits[0] | bits[1]) & 0x7fffffff'7fffffffu) == 0;
 }
 
 inline bool alpha_mode(CompositeMode m) { return m == CompositeMode::FrontToBack || m == CompositeMode::BackToFront; }
