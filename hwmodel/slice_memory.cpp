@@ -99,7 +99,7 @@ SliceLoader::SliceLoader(const sim::Clock& clock, const FrameSetup& frame, Voxel
     while (s < decode_.slices && decode_.slice[s].t != t) ++s;
     if (s == decode_.slices) decode_.slice[decode_.slices++] = {t, 0};
     decode_.slice[s].words |= 1u << w;
-    decode_.word[w] = {obj[decode_.pi], obj[decode_.pj], s};
+    decode_.word[w] = {obj[decode_.pi], obj[decode_.pj], s, obj[decode_.pj] * m.groups};
     decode_.span_i = std::max(decode_.span_i, decode_.word[w].i);
     decode_.span_j = std::max(decode_.span_j, decode_.word[w].j);
   }
@@ -195,7 +195,7 @@ SliceLoader::PendingWrite* SliceLoader::store_edge(PendingWrite* out, int i, int
   const int j_lo = j == 0 ? -1 : j, j_hi = j == nj - 1 ? nj : j;
   for (int jj = j_lo; jj <= j_hi; ++jj)
     for (int d = d_lo; d <= d_hi; ++d)
-      *out++ = {uint32_t(m.address(l + d, jj, slot)), n, v, uint8_t(m.bank(l + d))};
+      *out++ = {uint32_t(m.address(l + d, jj, slot)), v, uint8_t(m.bank(l + d)), n};
   return out;
 }
 
@@ -246,30 +246,51 @@ void SliceLoader::accept(const BurstResponse& r) {
   // Each slice of the burst with a real voxel, once: the one entry of it
   // holding a slot, if any, is its latest (slots <= Nk). The words of slices
   // without one are dropped (read again later).
-  Holder holders[kBurstWords];
+  struct Take {     // what the words of slice s need of its holder
+    uint8_t* written;
+    size_t row;     // bank address of local column 0 in the burst's first beam
+    int l0;         // local column of the burst's first column
+    uint32_t entry;
+  } takes[kBurstWords];
   unsigned take_words = 0;
   for (int s = 0; s < d.slices; ++s) {
     if ((o.valid & d.slice[s].words) == 0) continue;
-    holders[s] = holder_[size_t(t0 + d.slice[s].t)];
-    if (holders[s].entry >= lo) take_words |= d.slice[s].words;
+    const Holder& h = holder_[size_t(t0 + d.slice[s].t)];
+    if (h.entry < lo) continue;
+    takes[s] = {h.written, h.base + size_t(j0) * size_t(d.groups), i0 - h.col0, uint32_t(h.entry)};
+    take_words |= d.slice[s].words;
   }
+  // Locals: the byte stores below may alias the members, which would be reloaded.
+  const unsigned window = d.window;
+  const int lane_bits = d.lane_bits, lane_mask = d.lane_mask;
+  // A burst's words of one slice in the window are all on chip or none are
+  // (each voxel is in one burst, and all of them are taken at once), so the
+  // first one's flag stands for them all: only it is tested and set.
+  unsigned unchecked = (1u << d.slices) - 1;  // slices whose flag is not tested yet
   // The per-word loop, without the edge tests when no word of the burst is at an edge.
   auto take = [&](auto interior) {
-    for (unsigned valid = o.valid & take_words; valid != 0; valid &= valid - 1) {
+    for (unsigned valid = o.valid & take_words; valid != 0;) {
       const unsigned w = unsigned(std::countr_zero(valid));
-      const int i = i0 + d.word[w].i, j = j0 + d.word[w].j;
-      const Holder& h = holders[d.word[w].slice];
-      const int l = i - h.col0;
-      if (unsigned(l) >= d.window) continue;  // another section's column
-      uint8_t& seen = h.written[size_t(j) * d.window + unsigned(l)];
-      if (seen) continue;
-      seen = 1;
+      valid &= valid - 1;
+      const auto& word = d.word[w];
+      const Take& t = takes[word.slice];
+      const int l = t.l0 + word.i;
+      if (unsigned(l) >= window) continue;  // another section's column
+      if (unchecked >> word.slice & 1) {
+        unchecked &= ~(1u << word.slice);
+        uint8_t& seen = t.written[size_t(j0 + word.j) * window + unsigned(l)];
+        if (seen) {
+          valid &= ~d.slice[word.slice].words;
+          continue;
+        }
+        seen = 1;
+      }
+      const int i = i0 + word.i, j = j0 + word.j;
       const bool inner = decltype(interior)::value || (unsigned(i - 1) < d.ni_inner && unsigned(j - 1) < d.nj_inner);
       if (inner)  // no edge copies
-        *out++ = {uint32_t(h.base + size_t(j * d.groups + (l >> d.lane_bits))), uint32_t(h.entry), r.words[w],
-                  uint8_t(l & d.lane_mask)};
+        *out++ = {uint32_t(t.row + size_t(word.beam + (l >> lane_bits))), r.words[w], uint8_t(l & lane_mask), t.entry};
       else
-        out = store_edge(out, i, j, l, uint32_t(h.entry), slot_of(h.entry), r.words[w]);
+        out = store_edge(out, i, j, l, t.entry, slot_of(int(t.entry)), r.words[w]);
     }
   };
   if (i0 >= 1 && i0 + d.span_i <= int(d.ni_inner) && j0 >= 1 && j0 + d.span_j <= int(d.nj_inner)) [[likely]]

@@ -162,7 +162,10 @@ class SliceLoader {
     unsigned ni_inner, nj_inner;       // Ni - 2, Nj - 2: (i - 1) below it means no edge copies along i
     unsigned window;
     int groups, lane_bits, lane_mask;
-    struct { int i, j, slice; } word[kBurstWords];  // word w's voxel (i, j) relative to the burst's first, and slice[] of its t
+    struct {
+      int i, j, slice;                 // word w's voxel (i, j) relative to the burst's first, and slice[] of its t
+      int beam;                        // j x groups: its bank address relative to the first beam's
+    } word[kBurstWords];
     struct { int t; unsigned words; } slice[kBurstWords];  // the burst's slices: t relative to the first, their words
     int slices;                        // entries of slice[]
     int span_i, span_j;                // largest word offsets along i and j
@@ -170,14 +173,15 @@ class SliceLoader {
   int released_ = 0;
   int window_ = 0;                     // local columns of a section (groups x P)
   size_t slot_voxels_ = 0;             // window_ x Nj
-  std::vector<uint8_t> written_;       // per slot, window_ x Nj: voxel (l, j) on chip
+  std::vector<uint8_t> written_;       // per slot, window_ x Nj: voxel (l, j) on chip (set only for the
+                                       // first word in the window of a burst's slice: it stands for all)
   std::vector<int> remaining_;         // per entry: voxel writes (edge copies included) still missing
   std::vector<uint64_t> completed_at_; // per entry: cycle of its last write
   struct PendingWrite {  // a voxel write, its bank and address worked out when stored
     uint32_t addr;
-    uint32_t entry;
     uint16_t v;
-    uint8_t bank;
+    uint8_t bank;         // here, not last: the stores need no packing of addr and entry into one
+    uint32_t entry;
   };
   std::vector<PendingWrite> pending_;  // the de-skew write buffer: [head, end) in arrival order
   size_t pending_head_ = 0, pending_end_ = 0;
