@@ -202,7 +202,6 @@ SliceLoader::PendingWrite* SliceLoader::store_edge(PendingWrite* out, int i, int
 // Drains the write buffer in order, as far as each bank's write ports allow.
 void SliceLoader::write_back() {
   if (pending_head_ == pending_end_) return;
-  unsigned used[SliceMemory::kMaxBanks] = {};
   const uint64_t now = clock_.now;
   // Locals: the SRAM's stores would make the compiler reload members.
   const PendingWrite* const first = &pending_[pending_head_];
@@ -212,8 +211,7 @@ void SliceLoader::write_back() {
   SliceMemory& slices = slices_;
   const PendingWrite* w = first;
   for (; w != end; ++w) {
-    if (used[w->bank]++ == SliceMemory::kWritePorts) break;
-    slices.write_at(w->bank, w->addr, w->v);
+    if (!slices.try_write_at(w->bank, w->addr, w->v)) break;  // its bank's ports are taken this cycle
     if (--remaining[w->entry] == 0) completed_at[w->entry] = now;
   }
   if (w == first) return;

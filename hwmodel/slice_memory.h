@@ -70,9 +70,10 @@ class SliceMemory {
       for (int s = 0; s < S; ++s) v[s][q] = b[s];
     }
   }
-  void write(int l, int j, int slot, uint16_t v) { write_at(bank_of(l), layout_.address(l, j, slot), v); }
-  // write() with bank and address already worked out (the loader's write buffer).
-  void write_at(size_t bank, size_t addr, uint16_t v) { bank_ptr_[bank]->write(addr, v); }
+  void write(int l, int j, int slot, uint16_t v) { bank_ptr_[bank_of(l)]->write(layout_.address(l, j, slot), v); }
+  // write() with bank and address already worked out (the loader's write buffer),
+  // if the bank has a write port left this cycle; else false.
+  bool try_write_at(size_t bank, size_t addr, uint16_t v) { return bank_ptr_[bank]->try_write(addr, v); }
   size_t bank_of(int l) const { return layout_.bank(l); }
   const sim::Sram<uint16_t>& bank(int q) const { return *banks_[size_t(q)]; }  // for traces
   static constexpr unsigned kWritePorts = 4;  // per bank and cycle: half a 2x2x2 block

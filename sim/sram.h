@@ -8,8 +8,9 @@
 //   counts, so every other access costs one compare of the cycle. Each entry
 //   keeps the cycle it was last staged in, so the check for a second write to it
 //   is one compare, however many write ports there are.
-// - More than read_ports reads or write_ports writes in one cycle, two writes to one
-//   address in one cycle, or an address >= entries: SimError.
+// - More than read_ports reads or write_ports writes in one cycle (try_write returns
+//   false instead), two writes to one address in one cycle, or an address >= entries:
+//   SimError.
 // Separate read and write ports (a two-port SRAM); a shared read/write port is not
 // modelled. Not copyable or movable: Registry and Stats keep pointers into it.
 #pragma once
@@ -32,7 +33,7 @@ class Sram {
        unsigned write_ports)
       : clock_(&clock), name_(std::move(name)), entries_(entries), bits_per_entry_(bits_per_entry),
         read_ports_(read_ports), write_ports_(write_ports), storage_bits_(uint64_t(entries) * bits_per_entry),
-        data_(entries), staged_at_(entries, UINT64_MAX), staged_addr_(write_ports), staged_value_(write_ports) {
+        data_(entries), staged_at_(entries, UINT64_MAX), staged_(write_ports) {
     if (entries == 0 || read_ports == 0)
       throw SimError("sram '" + name_ + "': needs at least one entry and one read port");
   }
@@ -67,12 +68,16 @@ class Sram {
   void write(size_t addr, T value) {
     sync();
     if (staged_count_ == write_ports_) fail_ports("write", addr, write_ports_);
-    if (addr >= entries_) fail_address("write", addr);
-    if (staged_at_[addr] == cycle_) fail_address("second write in one cycle to", addr);
-    staged_at_[addr] = cycle_;
-    staged_addr_[staged_count_] = addr;
-    staged_value_[staged_count_++] = std::move(value);
-    ++writes_;
+    stage(addr, std::move(value));
+  }
+  // write() if a write port is free this cycle, else false (and no write): for a
+  // unit that holds a write until its SRAM has a port, such as a de-skew buffer.
+  // The same address errors as write().
+  bool try_write(size_t addr, T value) {
+    sync();
+    if (staged_count_ == write_ports_) return false;
+    stage(addr, std::move(value));
+    return true;
   }
 
   // Debug and set-up access, no ports, not counted. peek: the value a read would
@@ -81,7 +86,7 @@ class Sram {
     if (addr >= entries_) fail_address("peek", addr);
     if (cycle_ != clock_->now)
       for (unsigned i = 0; i < staged_count_; ++i)
-        if (staged_addr_[i] == addr) return staged_value_[i];
+        if (staged_[i].addr == addr) return staged_[i].value;
     return data_[addr];
   }
   void preload(size_t addr, T value) {
@@ -112,10 +117,19 @@ class Sram {
       new_cycle();
   }
   [[gnu::noinline]] void new_cycle() {
-    for (unsigned i = 0; i < staged_count_; ++i) data_[staged_addr_[i]] = std::move(staged_value_[i]);
+    for (unsigned i = 0; i < staged_count_; ++i) data_[staged_[i].addr] = std::move(staged_[i].value);
     staged_count_ = 0;
     reads_now_ = 0;
     cycle_ = clock_->now;
+  }
+
+  // A write with a port: checked, staged for the next cycle, counted.
+  void stage(size_t addr, T value) {
+    if (addr >= entries_) fail_address("write", addr);
+    if (staged_at_[addr] == cycle_) fail_address("second write in one cycle to", addr);
+    staged_at_[addr] = cycle_;
+    staged_[staged_count_++] = {addr, std::move(value)};
+    ++writes_;
   }
 
   [[noreturn, gnu::cold, gnu::noinline]] void fail_ports(const char* op, size_t addr, unsigned ports) const {
@@ -136,9 +150,11 @@ class Sram {
   std::vector<T> data_;
   uint64_t cycle_ = UINT64_MAX;  // of the last access: the staged writes and reads_now_ belong to it
   std::vector<uint64_t> staged_at_;  // per entry: the cycle of its last staged write (UINT64_MAX: none)
-  // This cycle's writes, staged_count_ of write_ports slots: address and value.
-  std::vector<size_t> staged_addr_;
-  std::vector<T> staged_value_;
+  struct Staged {
+    size_t addr;
+    T value;
+  };
+  std::vector<Staged> staged_;  // this cycle's writes: staged_count_ of write_ports slots
   unsigned staged_count_ = 0;
   unsigned reads_now_ = 0;
   uint64_t reads_ = 0, writes_ = 0;

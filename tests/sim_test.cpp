@@ -462,6 +462,25 @@ TEST(Sram, ReadNChecksLikeReadsOneAtATime) {
   EXPECT_EQ(out[0], 99);
 }
 
+TEST(Sram, TryWriteWaitsForAPortAndChecksLikeWrite) {
+  Clock clock;
+  Sram<int> s(clock, "t.try", 8, 16, 1, 2);
+  EXPECT_TRUE(s.try_write(0, 1));
+  EXPECT_TRUE(s.try_write(1, 2));
+  EXPECT_FALSE(s.try_write(2, 3));  // both ports taken: no write, no error
+  EXPECT_EQ(s.writes(), 2u);
+  EXPECT_EQ(s.read(0), 0);  // read before write, as with write()
+  EXPECT_PRED2(contains, error_of([&] { s.write(3, 4); }), "exceeds its 2 write ports");
+  ++clock.now;
+  EXPECT_EQ(s.read(1), 2);
+  EXPECT_EQ(s.peek(2), 0);  // the refused write never lands
+  EXPECT_TRUE(s.try_write(2, 3));
+  EXPECT_PRED2(contains, error_of([&] { s.try_write(2, 5); }), "second write in one cycle to address 2");
+  EXPECT_PRED2(contains, error_of([&] { s.try_write(8, 5); }), "write address 8 at cycle 1 (entries 8)");
+  ++clock.now;
+  EXPECT_EQ(s.read(2), 3);
+}
+
 TEST(Sram, PortsResetEachCycleAfterAnyAccess) {
   Clock clock;
   Sram<int> s(clock, "t.c", 4, 8, 1, 2);
