@@ -308,7 +308,8 @@ void SliceLoader::tick() {
     progress_ = true;
   }
   if (can_allocate()) allocate_next();
-  if (next_request_ != queue_.size()) issue();
+  // The common wait, a full FIFO for the next burst, tested here without the call.
+  if (next_request_ != queue_.size() && (!next_fifo_ || next_fifo_->can_push())) issue();
 }
 
 void SliceLoader::register_stats(sim::Registry& registry) {
