@@ -243,46 +243,42 @@ void SliceLoader::accept(const BurstResponse& r) {
   const int i0 = first[d.pi], j0 = first[d.pj], t0 = d.t_of_k0 + d.t_per_k * first[d.pk];
   // Each slice of the burst with a real voxel, once: the one entry of it
   // holding a slot, if any, is its latest (slots <= Nk). The words of slices
-  // without one are dropped (read again later).
+  // without one are dropped (read again later). A burst's words of one slice
+  // in the window are all on chip or none are (each voxel is in one burst,
+  // and all of them are taken at once), so the first one's flag stands for
+  // them all: only it is tested and set.
+  const unsigned window = d.window;
   struct Take {     // what the words of slice s need of its holder
-    uint8_t* written;
     size_t row;     // bank address of local column 0 in the burst's first beam
     int l0;         // local column of the burst's first column
     uint32_t entry;
   } takes[kBurstWords];
   unsigned take_words = 0;
   for (int s = 0; s < d.slices; ++s) {
-    if ((o.valid & d.slice[s].words) == 0) continue;
+    unsigned words = o.valid & d.slice[s].words;
+    if (words == 0) continue;
     const Holder& h = holder_[size_t(t0 + d.slice[s].t)];
     if (h.entry < lo) continue;
-    takes[s] = {h.written, h.base + size_t(j0) * size_t(d.groups), i0 - h.col0, uint32_t(h.entry)};
-    take_words |= d.slice[s].words;
+    const int l0 = i0 - h.col0;
+    while (words != 0 && unsigned(l0 + d.word[std::countr_zero(words)].i) >= window) words &= words - 1;
+    if (words == 0) continue;  // all in other sections' columns
+    const auto& word = d.word[std::countr_zero(words)];
+    uint8_t& seen = h.written[size_t(j0 + word.j) * window + unsigned(l0 + word.i)];
+    if (seen) continue;
+    seen = 1;
+    takes[s] = {h.base + size_t(j0) * size_t(d.groups), l0, uint32_t(h.entry)};
+    take_words |= words;
   }
   // Locals: the byte stores below may alias the members, which would be reloaded.
-  const unsigned window = d.window;
   const int lane_bits = d.lane_bits, lane_mask = d.lane_mask;
-  // A burst's words of one slice in the window are all on chip or none are
-  // (each voxel is in one burst, and all of them are taken at once), so the
-  // first one's flag stands for them all: only it is tested and set.
-  unsigned unchecked = (1u << d.slices) - 1;  // slices whose flag is not tested yet
   // The per-word loop, without the edge tests when no word of the burst is at an edge.
   auto take = [&](auto interior) {
-    for (unsigned valid = o.valid & take_words; valid != 0;) {
+    for (unsigned valid = take_words; valid != 0; valid &= valid - 1) {
       const unsigned w = unsigned(std::countr_zero(valid));
-      valid &= valid - 1;
       const auto& word = d.word[w];
       const Take& t = takes[word.slice];
       const int l = t.l0 + word.i;
       if (unsigned(l) >= window) continue;  // another section's column
-      if (unchecked >> word.slice & 1) {
-        unchecked &= ~(1u << word.slice);
-        uint8_t& seen = t.written[size_t(j0 + word.j) * window + unsigned(l)];
-        if (seen) {
-          valid &= ~d.slice[word.slice].words;
-          continue;
-        }
-        seen = 1;
-      }
       const int i = i0 + word.i, j = j0 + word.j;
       const bool inner = decltype(interior)::value || (unsigned(i - 1) < d.ni_inner && unsigned(j - 1) < d.nj_inner);
       if (inner)  // no edge copies
