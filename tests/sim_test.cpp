@@ -462,6 +462,19 @@ TEST(Sram, ReadNChecksLikeReadsOneAtATime) {
   EXPECT_EQ(out[0], 99);
 }
 
+TEST(Sram, AnAddressMayBeWrittenAgainInTheNextCycle) {
+  // The second-write mark of a cycle's writes is cleared when they land, for
+  // addresses on both sides of a 64-entry word of marks.
+  Clock clock;
+  Sram<int> s(clock, "t.again", 130, 16, 1, 3);
+  for (int cycle = 0; cycle < 3; ++cycle, ++clock.now) {
+    for (size_t a : {size_t(63), size_t(64), size_t(129)}) EXPECT_NO_THROW(s.write(a, cycle + int(a)));
+    EXPECT_FALSE(s.try_write(64, 0));  // the three ports are taken: no write, no error
+  }
+  EXPECT_EQ(s.read(63), 2 + 63);
+  EXPECT_EQ(s.writes(), 9u);
+}
+
 TEST(Sram, TryWriteWaitsForAPortAndChecksLikeWrite) {
   Clock clock;
   Sram<int> s(clock, "t.try", 8, 16, 1, 2);
