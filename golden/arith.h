@@ -8,6 +8,8 @@
 
 #include <cmath>
 #include <algorithm>
+#include <array>
+#include <cstddef>
 #include <cstdint>
 
 namespace vpsim::arith {
@@ -35,6 +37,15 @@ inline float bilinear(float v00, float v10, float v01, float v11, float wi, floa
 // Between slice k (b0) and k+1 (b1). wk == 0 returns b0 without reading b1,
 // so the last slice needs no slice beyond it.
 inline float between_slices(float b0, float b1, float wk) { return wk == 0.0f ? b0 : lerp(b0, b1, wk); }
+// The same for a vector of lanes sharing one wk (the hardware's pipelines):
+// the test is made once, the lerp runs on the whole vector.
+template <size_t N>
+std::array<float, N> between_slices(const std::array<float, N>& b0, const std::array<float, N>& b1, float wk) {
+  if (wk == 0.0f) return b0;
+  std::array<float, N> o;
+  for (size_t q = 0; q < N; ++q) o[q] = lerp(b0[q], b1[q], wk);
+  return o;
+}
 
 inline Rgba lerp(const Rgba& a, const Rgba& b, float w) {
   return {lerp(a.r, b.r, w), lerp(a.g, b.g, w), lerp(a.b, b.b, w), lerp(a.a, b.a, w)};

@@ -26,13 +26,6 @@ std::array<float, P> lerp_lanes(const std::array<float, P>& a, const std::array<
   return o;
 }
 
-// arith::between_slices over a whole lane vector: its test of wk is the
-// plane's, so it is made once, and the lerp runs on the vector.
-template <size_t P>
-std::array<float, P> between_slices_lanes(const std::array<float, P>& b0, const std::array<float, P>& b1, float wk) {
-  return wk == 0.0f ? b0 : lerp_lanes(b0, b1, wk);
-}
-
 }  // namespace
 
 // ---- Sequencer ------------------------------------------------------------
@@ -177,8 +170,8 @@ inline void InterpolateJK<P, C>::sample(const ColumnGroup<P, C>& lo, const Colum
   s.pos = lo.pos;
   decltype(lo.q) b;  // lerped in j
   for (size_t k = 0; k < b.size(); ++k) b[k] = lerp_lanes(lo.q[k], hi.q[k], g.wj);
-  s.value = between_slices_lanes(b[kValue0], b[kValue1], g.wk);
-  s.grad_k = between_slices_lanes(b[kDiffK0], b[kDiffK1], g.wk);
+  s.value = arith::between_slices(b[kValue0], b[kValue1], g.wk);
+  s.grad_k = arith::between_slices(b[kDiffK0], b[kDiffK1], g.wk);
   if constexpr (C)
     for (int q = 0; q < P; ++q) {
       const auto colour = [&](int k0) {
