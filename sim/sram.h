@@ -5,10 +5,9 @@
 //   staged and lands in t+1, whatever order the units of t run in. The staging list
 //   holds at most write_ports entries and is applied lazily by the first access in a
 //   later cycle, so nothing runs between cycles; that access also resets the port
-//   counts, so every other access costs one compare of the cycle. One bit per
-//   entry marks a write staged and not yet landed, so the check for a second
-//   write to it is one bit test, however many write ports there are (a bit, not
-//   a cycle stamp: 1/64 of the host memory, which keeps it in the host's caches).
+//   counts, so every other access costs one compare of the cycle. Each entry
+//   keeps the cycle it was last staged in, so the check for a second write to it
+//   is one compare, however many write ports there are.
 // - More than read_ports reads or write_ports writes in one cycle (try_write returns
 //   false instead), two writes to one address in one cycle, or an address >= entries:
 //   SimError.
@@ -34,7 +33,7 @@ class Sram {
        unsigned write_ports)
       : clock_(&clock), name_(std::move(name)), entries_(entries), bits_per_entry_(bits_per_entry),
         read_ports_(read_ports), write_ports_(write_ports), storage_bits_(uint64_t(entries) * bits_per_entry),
-        data_(entries), staged_bits_((entries + 63) / 64, 0), staged_(write_ports) {
+        data_(entries), staged_at_(entries, UINT64_MAX), staged_(write_ports) {
     if (entries == 0 || read_ports == 0)
       throw SimError("sram '" + name_ + "': needs at least one entry and one read port");
   }
@@ -118,11 +117,7 @@ class Sram {
       new_cycle();
   }
   [[gnu::noinline]] void new_cycle() {
-    for (unsigned i = 0; i < staged_count_; ++i) {
-      const size_t a = staged_[i].addr;
-      data_[a] = std::move(staged_[i].value);
-      staged_bits_[a / 64] &= ~(uint64_t(1) << (a % 64));
-    }
+    for (unsigned i = 0; i < staged_count_; ++i) data_[staged_[i].addr] = std::move(staged_[i].value);
     staged_count_ = 0;
     reads_now_ = 0;
     cycle_ = clock_->now;
@@ -131,10 +126,8 @@ class Sram {
   // A write with a port: checked, staged for the next cycle, counted.
   void stage(size_t addr, T value) {
     if (addr >= entries_) fail_address("write", addr);
-    uint64_t& bits = staged_bits_[addr / 64];
-    const uint64_t bit = uint64_t(1) << (addr % 64);
-    if (bits & bit) fail_address("second write in one cycle to", addr);
-    bits |= bit;
+    if (staged_at_[addr] == cycle_) fail_address("second write in one cycle to", addr);
+    staged_at_[addr] = cycle_;
     staged_[staged_count_++] = {addr, std::move(value)};
     ++writes_;
   }
@@ -156,7 +149,7 @@ class Sram {
   uint64_t storage_bits_;
   std::vector<T> data_;
   uint64_t cycle_ = UINT64_MAX;  // of the last access: the staged writes and reads_now_ belong to it
-  std::vector<uint64_t> staged_bits_;  // bit a: entry a has a staged write (cleared when it lands)
+  std::vector<uint64_t> staged_at_;  // per entry: the cycle of its last staged write (UINT64_MAX: none)
   struct Staged {
     size_t addr;
     T value;

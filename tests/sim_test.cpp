@@ -463,8 +463,8 @@ TEST(Sram, ReadNChecksLikeReadsOneAtATime) {
 }
 
 TEST(Sram, AnAddressMayBeWrittenAgainInTheNextCycle) {
-  // The second-write mark of a cycle's writes is cleared when they land, for
-  // addresses on both sides of a 64-entry word of marks.
+  // The second-write check belongs to one cycle: the same addresses (spread
+  // over the entries) are written again in each of three cycles.
   Clock clock;
   Sram<int> s(clock, "t.again", 130, 16, 1, 3);
   for (int cycle = 0; cycle < 3; ++cycle, ++clock.now) {
