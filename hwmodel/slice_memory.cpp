@@ -74,8 +74,8 @@ SliceLoader::SliceLoader(const sim::Clock& clock, const FrameSetup& frame, Voxel
   // copies) in every beam -1 .. Nj, each exactly once.
   remaining_.assign(size_t(entries()), window_ * (frame.pdims[1] + 2));
   completed_at_.assign(size_t(entries()), ~uint64_t(0));
-  covers_until_.assign(memory.mapper().bursts(), -1);
-  issued_for_.assign(memory.mapper().bursts(), -1);
+  covers_until_ = sim::ZeroedArray<int>(memory.mapper().bursts());
+  issued_for_ = sim::ZeroedArray<int>(memory.mapper().bursts());
   for (int a = 0; a < 2; ++a) burst_step_[size_t(a)] = burst_extent(memory.mapper(), frame.perm[a]);
   // Burst ids number the burst grid in raster order (voxel_mapper.h): one
   // burst along i is a fixed step in id.
@@ -174,11 +174,11 @@ void SliceLoader::issue() {
   if (!fifo.can_push()) return;
   next_fifo_ = nullptr;
   fifo.push({uint64_t(b), b, true, next_location_});
-  if (issued_for_[b] == section)
+  if (issued_for_[b] == section + 1)
     ++reread_;
-  else if (issued_for_[b] >= 0)
+  else if (issued_for_[b] > 0)
     ++section_edge_;
-  issued_for_[b] = section;
+  issued_for_[b] = section + 1;
   covers_until_[b] = allocated_;  // every entry with a slot now gets its voxels
   ++requested_;
   ++next_request_;

@@ -198,12 +198,12 @@ class SliceLoader {
   BurstLocation next_location_{};                 // and its location
   std::array<int, 2> burst_step_{1, 1};  // voxels per burst along i and j
   uint32_t burst_stride_i_ = 1;          // burst id step from one burst to the next along i
-  // Per burst (huge pages: millions of bursts, read in a scattered order):
-  // entries below this get its voxels (it was requested, or is queued, while
-  // they held slots), -1: never requested; and the section it was last
-  // issued for, -1: never.
-  sim::HostArray<int> covers_until_;
-  sim::HostArray<int> issued_for_;
+  // Per burst (huge pages: millions of bursts, read in a scattered order), 0
+  // for none as the arrays start: entries below this get its voxels (it was
+  // requested, or is queued, while they held slots); and the section it was
+  // last issued for plus one.
+  sim::ZeroedArray<int> covers_until_;
+  sim::ZeroedArray<int> issued_for_;
   uint64_t requested_ = 0, reread_ = 0, section_edge_ = 0, writes_ = 0;
   bool progress_ = false;
 };

@@ -1,61 +1,93 @@
-// HostArray<T>: a std::vector for the model's large host arrays (the voxel
-// memory's contents, per-burst tables), backed by transparent huge pages.
+// ZeroedArray<T>: a fixed-size array for the model's large host arrays (the
+// voxel memory's contents, per-burst tables), zero when made, backed by
+// transparent huge pages.
 //
-// Why: a 256³ frame touches ~100 MB of such arrays for the first time as it
-// runs, and with 4 KiB pages every first touch is a page fault (a kernel
-// entry, ~37 k of them a frame), and their random accesses miss the TLB.
-// Debian's default THP mode is "madvise": only regions that ask get 2 MiB
-// pages. Measured on the 256³ vp500 frame: ~10 % of the simulation time
-// (docs/benchmarks.md). The hint changes nothing else: without huge pages
-// (THP off, or none free) the memory is the same, only slower.
+// Why huge pages: a 256³ frame touches ~50 MB of such arrays, and with 4 KiB
+// pages every first touch is a page fault (a kernel entry, ~12 k of them a
+// frame), and their random accesses miss the TLB. Debian's default THP mode is
+// "madvise": only regions that ask get 2 MiB pages. Measured on the 256³ vp500
+// frame: ~10 % of the simulation time (docs/benchmarks.md).
+// Why zero from the kernel: an anonymous mapping is zero already, so a fill of
+// zeros (a std::vector's value-initialisation) is a whole pass over the array
+// for nothing: ~3 % of that frame's simulation time. Users encode "none" as 0.
+// The hint changes nothing else: without huge pages (THP off, or none free)
+// the memory is the same, only slower.
 #pragma once
 
 #include <sys/mman.h>
 
 #include <cstddef>
 #include <cstdlib>
+#include <cstring>
 #include <limits>
-#include <memory>
 #include <new>
-#include <vector>
+#include <type_traits>
+#include <utility>
 
 namespace vpsim::sim {
 
 template <class T>
-struct HugePageAllocator {
-  using value_type = T;
+class ZeroedArray {
+  // All-zero bytes must be a valid T, its value "zero", with nothing to construct or destroy.
+  static_assert(std::is_trivially_copyable_v<T> && std::is_trivially_destructible_v<T>);
+
+ public:
   static constexpr size_t kHugePage = size_t(2) << 20;  // x86-64's huge page; smaller blocks use the heap
 
-  HugePageAllocator() = default;
-  template <class U>
-  HugePageAllocator(const HugePageAllocator<U>&) noexcept {}
+  ZeroedArray() = default;
+  explicit ZeroedArray(size_t n) : size_(n) {
+    if (n == 0) return;
+    if (n > (std::numeric_limits<size_t>::max() - kHugePage) / sizeof(T)) throw std::bad_array_new_length();
+    if (!huge()) {
+      data_ = static_cast<T*>(std::calloc(n, sizeof(T)));
+      if (!data_) throw std::bad_alloc();
+      return;
+    }
+    // Over-map by a huge page less a page, so an aligned start exists; the rest is unmapped.
+    const size_t bytes = mapped_bytes(), span = bytes + kHugePage;
+    void* p = ::mmap(nullptr, span, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (p == MAP_FAILED) throw std::bad_alloc();
+    auto* base = static_cast<char*>(p);
+    char* start = base + (kHugePage - reinterpret_cast<uintptr_t>(base) % kHugePage) % kHugePage;
+    if (start != base) ::munmap(base, size_t(start - base));
+    if (char* end = start + bytes; end != base + span) ::munmap(end, size_t(base + span - end));
+    ::madvise(start, bytes, MADV_HUGEPAGE);  // a hint: failing only costs speed
+    data_ = reinterpret_cast<T*>(start);
+  }
+  ZeroedArray(const ZeroedArray&) = delete;
+  ZeroedArray& operator=(const ZeroedArray&) = delete;
+  ZeroedArray(ZeroedArray&& o) noexcept : data_(std::exchange(o.data_, nullptr)), size_(std::exchange(o.size_, 0)) {}
+  ZeroedArray& operator=(ZeroedArray&& o) noexcept {
+    if (this != &o) {
+      release();
+      data_ = std::exchange(o.data_, nullptr);
+      size_ = std::exchange(o.size_, 0);
+    }
+    return *this;
+  }
+  ~ZeroedArray() { release(); }
 
-  T* allocate(size_t n) {
-    if (n > std::numeric_limits<size_t>::max() / sizeof(T) - kHugePage) throw std::bad_array_new_length();
-    if (!huge(n)) return std::allocator<T>().allocate(n);
-    const size_t bytes = rounded(n);
-    void* p = std::aligned_alloc(kHugePage, bytes);
-    if (!p) throw std::bad_alloc();
-    ::madvise(p, bytes, MADV_HUGEPAGE);  // a hint: failing only costs speed
-    return static_cast<T*>(p);
-  }
-  void deallocate(T* p, size_t n) noexcept {
-    if (huge(n))
-      std::free(p);
-    else
-      std::allocator<T>().deallocate(p, n);
-  }
-  template <class U>
-  bool operator==(const HugePageAllocator<U>&) const noexcept {
-    return true;
-  }
+  T* data() { return data_; }
+  const T* data() const { return data_; }
+  size_t size() const { return size_; }
+  T& operator[](size_t i) { return data_[i]; }
+  const T& operator[](size_t i) const { return data_[i]; }
+  // Whether the array lives in its own mapping, aligned to a huge page.
+  bool huge() const { return size_ * sizeof(T) >= kHugePage; }
 
  private:
-  static bool huge(size_t n) { return n * sizeof(T) >= kHugePage; }
-  static size_t rounded(size_t n) { return (n * sizeof(T) + kHugePage - 1) / kHugePage * kHugePage; }
-};
+  size_t mapped_bytes() const { return (size_ * sizeof(T) + kHugePage - 1) / kHugePage * kHugePage; }
+  void release() {
+    if (!data_) return;
+    if (huge())
+      ::munmap(data_, mapped_bytes());
+    else
+      std::free(data_);
+    data_ = nullptr;
+  }
 
-template <class T>
-using HostArray = std::vector<T, HugePageAllocator<T>>;
+  T* data_ = nullptr;
+  size_t size_ = 0;
+};
 
 }  // namespace vpsim::sim

@@ -627,20 +627,27 @@ TEST(Registry, AddsComponentCountersAndDumpsState) {
   EXPECT_PRED2(contains, dump, "pipe0.shade");
 }
 
-// HostArray: small arrays come from the heap, large ones in whole huge pages;
-// both behave as any vector (the huge-page hint changes only speed).
-TEST(HostArray, HoldsValuesLargeBlocksAlignedToHugePages) {
-  constexpr size_t kHuge = HugePageAllocator<int>::kHugePage;
-  HostArray<uint16_t> small(100, 7);
-  EXPECT_EQ(std::count(small.begin(), small.end(), 7), 100);
-  HostArray<int> large(kHuge / sizeof(int) + 3, -1);  // a little over one huge page
+// ZeroedArray: every element starts at zero, small arrays come from the heap,
+// large ones in whole huge pages of their own; moves hand the block over.
+TEST(ZeroedArray, StartsZeroLargeBlocksAlignedToHugePages) {
+  constexpr size_t kHuge = ZeroedArray<int>::kHugePage;
+  ZeroedArray<uint16_t> small(100);
+  EXPECT_FALSE(small.huge());
+  EXPECT_EQ(std::count(small.data(), small.data() + small.size(), 0), 100);
+  ZeroedArray<int> large(kHuge / sizeof(int) + 3);  // a little over one huge page
+  ASSERT_TRUE(large.huge());
   EXPECT_EQ(reinterpret_cast<uintptr_t>(large.data()) % kHuge, 0u);
-  large.back() = 5;
-  EXPECT_EQ(std::count(large.begin(), large.end(), -1), std::ptrdiff_t(large.size()) - 1);
-  large.assign(10, 2);  // the same storage, now below the threshold in size but not in capacity
-  large.shrink_to_fit();  // a small block again
-  EXPECT_EQ(std::count(large.begin(), large.end(), 2), 10);
-  EXPECT_THROW(HostArray<int>().reserve(~size_t(0) / 2), std::length_error);
+  EXPECT_EQ(std::count(large.data(), large.data() + large.size(), 0), std::ptrdiff_t(large.size()));
+  large[large.size() - 1] = 5;
+  large[0] = -1;
+  ZeroedArray<int> moved = std::move(large);
+  EXPECT_EQ(large.size(), 0u);
+  EXPECT_EQ(large.data(), nullptr);
+  EXPECT_EQ(moved[0], -1);
+  EXPECT_EQ(moved[moved.size() - 1], 5);
+  moved = ZeroedArray<int>(10);  // the huge block is unmapped, a small one takes its place
+  EXPECT_EQ(std::count(moved.data(), moved.data() + moved.size(), 0), 10);
+  EXPECT_THROW(ZeroedArray<int>(~size_t(0) / 2), std::bad_array_new_length);
 }
 
 }  // namespace

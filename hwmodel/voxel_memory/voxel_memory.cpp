@@ -48,8 +48,9 @@ VoxelMemory::VoxelMemory(const sim::Clock& clock, const SdramConfig& config, con
     mod.ret.resize(config_.return_depth);
     if (config_.t_refi) mod.next_refresh = config_.t_refi;
   }
-  // Load the volume the way the host would: every burst written (padding reads 0).
-  storage_.assign(size_t(mapper_.bursts()) * kBurstWords, 0);
+  // Load the volume the way the host would: every burst written (padding reads 0,
+  // as the array starts).
+  storage_ = sim::ZeroedArray<uint16_t>(size_t(mapper_.bursts()) * kBurstWords);
   store(volume);
 }
 

@@ -161,7 +161,7 @@ class VoxelMemory {
   // The host's copy is the size of the volume whatever the organisation (by
   // address, 64 modules x 32 banks x 64 KiB rows took 256 MiB for an 8^3
   // volume); where each burst lives is the mapper's, and only the timing uses it.
-  sim::HostArray<uint16_t> storage_;  // huge pages: the whole volume, touched as it is stored
+  sim::ZeroedArray<uint16_t> storage_;  // huge pages: the whole volume, touched as it is stored
   sim::Fifo<BurstResponse> response_;
   std::optional<sim::StallInjector> stall_;
 
