@@ -8,8 +8,8 @@
 // "madvise": only regions that ask get 2 MiB pages. Measured on the 256³ vp500
 // frame: ~10 % of the simulation time (docs/benchmarks.md).
 // Why zero from the kernel: an anonymous mapping is zero already, so a fill of
-// zeros (a std::vector's value-initialisation) is a whole pass over the array
-// for nothing: ~3 % of that frame's simulation time. Users encode "none" as 0.
+// zeros (a std::vector's value-initialisation) is a pass over the array for
+// nothing (48 MB before a 256³ frame). Users encode "none" as 0.
 // The hint changes nothing else: without huge pages (THP off, or none free)
 // the memory is the same, only slower.
 #pragma once
