@@ -4,16 +4,22 @@
 // callgrind can run it (vpsim cannot: OpenImageIO loads libhwy, whose start-up
 // uses rdtscp, which valgrind does not decode), and its instruction count is
 // a speed measure that does not depend on what else the host is running.
-// Run: build/tools/chip_once [PRESET [VOLUME [key=value ...]]]
+// With PRESET "golden" it renders the same frame with the golden raycaster on
+// one thread instead, so both sides of sim/golden can be counted the same way
+// (callgrind: --toggle-collect='vpsim::render_golden*').
+// Run: build/tools/chip_once [PRESET|golden [VOLUME [key=value ...]]]
 //   valgrind --tool=cachegrind --cache-sim=no build/tools/chip_once vp500 'builtin:shepp-logan?n=64&bits=12'
+#include <chrono>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
 #include <exception>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "golden/frame.h"
+#include "golden/raycaster.h"
 #include "golden/scene.h"
 #include "golden/volume.h"
 #include "hwmodel/chip.h"
@@ -27,14 +33,25 @@ int main(int argc, char** argv) {
     std::vector<std::string> overrides(argv + std::min(argc, 3), argv + argc);
     const Volume volume = load_volume(spec);
     const FrameSetup frame = make_frame(default_scene(), volume);
+    const auto hash_of = [](const auto& pixels) {
+      uint64_t hash = 1469598103934665603ull;  // FNV-1a over the pixels' bytes
+      const auto* bytes = reinterpret_cast<const unsigned char*>(pixels.data());
+      for (size_t i = 0; i < pixels.size() * sizeof(pixels[0]); ++i) hash = (hash ^ bytes[i]) * 1099511628211ull;
+      return (unsigned long long)hash;
+    };
+    if (preset == "golden") {
+      if (!overrides.empty()) throw std::runtime_error("golden takes no hardware key=value (got " + overrides[0] + ")");
+      const auto start = std::chrono::steady_clock::now();
+      const GoldenResult g = render_golden(frame, volume, 1);
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      std::printf("golden  samples %llu  rendered in %.3f s  base plane %016llx\n",
+                  (unsigned long long)g.stats.samples, s, hash_of(g.base_plane.pixels));
+      return 0;
+    }
     const hw::HwConfig config = hw::load_hw_config(preset, overrides);
     const hw::ChipResult r = hw::simulate(config, frame, volume);
-    uint64_t hash = 1469598103934665603ull;  // FNV-1a over the pixels' bytes
-    const auto* bytes = reinterpret_cast<const unsigned char*>(r.base_plane.pixels.data());
-    for (size_t i = 0; i < r.base_plane.pixels.size() * sizeof(r.base_plane.pixels[0]); ++i)
-      hash = (hash ^ bytes[i]) * 1099511628211ull;
     std::printf("cycles %llu  samples %llu  simulated in %.3f s  base plane %016llx\n",
-                (unsigned long long)r.cycles, (unsigned long long)r.samples, r.wall_s, (unsigned long long)hash);
+                (unsigned long long)r.cycles, (unsigned long long)r.samples, r.wall_s, hash_of(r.base_plane.pixels));
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "chip_once: %s\n", e.what());
