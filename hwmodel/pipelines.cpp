@@ -132,27 +132,28 @@ inline void InterpolateI<P, C>::lerp_i(const Group& c, const Group* next, Group&
 template <int P, bool C>
 void InterpolateI<P, C>::tick(sim::Fifo<Group>& in, sim::Fifo<Group>& out) {
   if (take_stall(stalls, activity)) return;
-  const bool have_next = in.can_pop();
+  const Group* next = in.visible();
   if (holding_) {
     const bool last = held_.pos.beam_last;
-    if (!last && !have_next) {
+    if (!last && !next) {
       ++activity.starved;
       return;
     }
-    if (!out.can_push()) {
+    Group* o = out.try_push_slot();
+    if (!o) {
       ++activity.blocked;
       return;
     }
-    lerp_i(held_, last ? nullptr : &in.front(), out.push_slot());
+    lerp_i(held_, last ? nullptr : next, *o);
     ++activity.busy;
     holding_ = false;
-  } else if (!have_next) {
+  } else if (!next) {
     ++activity.starved;
     return;
   }
-  if (have_next) {
-    held_ = in.front();
-    in.drop();
+  if (next) {
+    held_ = *next;
+    in.drop(*next);
     holding_ = true;
   }
 }
@@ -186,34 +187,39 @@ template <int P, bool C>
 void InterpolateJK<P, C>::tick(sim::Fifo<ColumnGroup<P, C>>& in, sim::Fifo<SampleGroup<P, C>>& out) {
   if (take_stall(stalls, activity)) return;
   if (draining_) {  // beam Nj: its neighbour beyond is itself (edge copies)
-    if (!out.can_push() || !beam_.can_pop()) {
+    const ColumnGroup<P, C>* a = beam_.visible();
+    SampleGroup<P, C>* o = a ? out.try_push_slot() : nullptr;
+    if (!o) {
       ++activity.blocked;
       return;
     }
-    const ColumnGroup<P, C>& a = beam_.front();
-    sample(a, a, out.push_slot());
-    if (a.pos.beam_last) draining_ = false;
-    beam_.drop();
+    sample(*a, *a, *o);
+    if (a->pos.beam_last) draining_ = false;
+    beam_.drop(*a);
     ++activity.busy;
     return;
   }
-  if (!in.can_pop()) {
+  const ColumnGroup<P, C>* input = in.visible();
+  if (!input) {
     ++activity.starved;
     return;
   }
-  const ColumnGroup<P, C>& a = in.front();
-  if (!beam_.can_push() || (a.pos.j >= 0 && !out.can_push())) {
+  const ColumnGroup<P, C>& a = *input;
+  // Beams 0 .. Nj lerp against the beam before (beam -1 only fills the beam FIFO).
+  SampleGroup<P, C>* o = nullptr;
+  if (!beam_.can_push() || (a.pos.j >= 0 && !(o = out.try_push_slot()))) {
     ++activity.blocked;
     return;
   }
-  if (a.pos.j >= 0) {
-    VPSIM_CHECK(beam_.can_pop());
-    sample(beam_.front(), a, out.push_slot());
-    beam_.drop();
+  if (o) {
+    const ColumnGroup<P, C>* lo = beam_.visible();
+    VPSIM_CHECK(lo != nullptr);
+    sample(*lo, a, *o);
+    beam_.drop(*lo);
   }
   draining_ = a.pos.plane_last;
   beam_.push(a);  // straight from the input slot: one copy
-  in.drop();
+  in.drop(a);
   ++activity.busy;
 }
 
@@ -250,23 +256,25 @@ inline void Gradient<P, C>::finish(float left, float right, GradientGroup<P, C>&
 // groups before and after it; a missing one belongs to a halo column, whose
 // gradient is never used (the group's own edge value stands in).
 template <int P, bool C>
-inline void Gradient<P, C>::emit(sim::Fifo<GradientGroup<P, C>>& out, const float* next_first) {
+inline void Gradient<P, C>::emit(GradientGroup<P, C>& o, const float* next_first) {
   const auto& v = held_.centre.value;
-  finish(has_prev_ ? prev_last_ : v[0], next_first ? *next_first : v[P - 1], out.push_slot());
+  finish(has_prev_ ? prev_last_ : v[0], next_first ? *next_first : v[P - 1], o);
   holding_ = false;
 }
 
 template <int P, bool C>
 void Gradient<P, C>::tick(sim::Fifo<SampleGroup<P, C>>& in, sim::Fifo<GradientGroup<P, C>>& out) {
   if (take_stall(stalls, activity)) return;
+  const SampleGroup<P, C>* input = in.visible();
   if (holding_ && held_.centre.pos.beam_last) {  // the beam's last group needs no right neighbour
-    if (!out.can_push()) {
+    GradientGroup<P, C>* o = out.try_push_slot();
+    if (!o) {
       ++activity.blocked;
       return;
     }
-    emit(out, nullptr);  // and the cycle goes on: the next input needs no output this cycle
+    emit(*o, nullptr);  // and the cycle goes on: the next input needs no output this cycle
     has_prev_ = false;
-    if (!in.can_pop() || drain_) {
+    if (!input || drain_) {
       ++activity.busy;
       return;
     }
@@ -279,11 +287,11 @@ void Gradient<P, C>::tick(sim::Fifo<SampleGroup<P, C>>& in, sim::Fifo<GradientGr
     ++activity.busy;
     return;
   }
-  if (!in.can_pop()) {
+  if (!input) {
     ++activity.starved;
     return;
   }
-  const SampleGroup<P, C>& above = in.front();
+  const SampleGroup<P, C>& above = *input;
   const int j = above.pos.j;
   if (j == -1) {
     if (!beam1_.can_push()) {
@@ -291,43 +299,49 @@ void Gradient<P, C>::tick(sim::Fifo<SampleGroup<P, C>>& in, sim::Fifo<GradientGr
       return;
     }
     beam1_.push(above);  // straight from the input slot: one copy
-    in.drop();
+    in.drop(above);
   } else if (j == 0) {
-    if (!beam1_.can_push() || !beam2_.can_push() || !beam1_.can_pop()) {
+    const SampleGroup<P, C>* centre = beam1_.visible();
+    if (!centre || !beam1_.can_push() || !beam2_.can_push()) {
       ++activity.blocked;
       return;
     }
-    beam2_.push(BeamValues<P>{beam1_.front().value});
-    beam1_.drop();
+    beam2_.push(BeamValues<P>{centre->value});
+    beam1_.drop(*centre);
     beam1_.push(above);
-    in.drop();
+    in.drop(above);
   } else {
-    if (!beam1_.can_push() || !beam2_.can_push() || !beam1_.can_pop() || !beam2_.can_pop() ||
-        (holding_ && !out.can_push())) {
+    // The new centre (beam j-1) is the held group's right neighbour in i.
+    const SampleGroup<P, C>* centre = beam1_.visible();
+    const BeamValues<P>* below = beam2_.visible();
+    if (!centre || !below || !beam1_.can_push() || !beam2_.can_push()) {
       ++activity.blocked;
       return;
     }
-    // The new centre (beam j-1) is the held group's right neighbour in i.
-    const SampleGroup<P, C>& centre = beam1_.front();
-    if (holding_) {
-      emit(out, &centre.value[0]);
+    GradientGroup<P, C>* o = holding_ ? out.try_push_slot() : nullptr;
+    if (holding_ && !o) {
+      ++activity.blocked;
+      return;
+    }
+    if (o) {
+      emit(*o, &centre->value[0]);
       has_prev_ = true;
       prev_last_ = held_.centre.value[P - 1];
     }
-    held_.below = beam2_.front();
-    beam2_.drop();
+    held_.below = *below;
+    beam2_.drop(*below);
     // Held across cycles, so a copy; only what finish() reads.
-    held_.centre.pos = centre.pos;
-    held_.centre.value = centre.value;
-    held_.centre.grad_k = centre.grad_k;
-    if constexpr (C) held_.centre.colour = centre.colour;
+    held_.centre.pos = centre->pos;
+    held_.centre.value = centre->value;
+    held_.centre.grad_k = centre->grad_k;
+    if constexpr (C) held_.centre.colour = centre->colour;
     held_.above.value = above.value;
     holding_ = true;
-    beam1_.drop();
-    beam2_.push(BeamValues<P>{centre.value});
+    beam1_.drop(*centre);
+    beam2_.push(BeamValues<P>{centre->value});
     const bool plane_last = above.pos.plane_last;
     beam1_.push(above);
-    in.drop();
+    in.drop(above);
     if (plane_last) drain_ = int(beam1_.capacity()) - 1;  // the groups of one beam in each FIFO
   }
   ++activity.busy;
@@ -338,17 +352,19 @@ void Gradient<P, C>::tick(sim::Fifo<SampleGroup<P, C>>& in, sim::Fifo<GradientGr
 template <int P, bool C>
 void Shader<P, C>::tick(sim::Fifo<GradientGroup<P, C>>& in, sim::Fifo<ShadedGroup<P>>& out) {
   if (take_stall(stalls, activity)) return;
-  if (!in.can_pop()) {
+  const GradientGroup<P, C>* input = in.visible();
+  if (!input) {
     ++activity.starved;
     return;
   }
-  if (!out.can_push()) {
+  ShadedGroup<P>* slot = out.try_push_slot();
+  if (!slot) {
     ++activity.blocked;
     return;
   }
-  const GradientGroup<P, C>& g = in.front();
+  const GradientGroup<P, C>& g = *input;
+  ShadedGroup<P>& o = *slot;
   const PlaneGeometry& pg = plane_.of(frame_, g.pos.plane);
-  ShadedGroup<P>& o = out.push_slot();
   o.pos = g.pos;
   o.valid = 0;
   o.value = g.value;
@@ -386,7 +402,7 @@ void Shader<P, C>::tick(sim::Fifo<GradientGroup<P, C>>& in, sim::Fifo<ShadedGrou
   }
   lut_reads += classified;
   shaded += classified;
-  in.drop();
+  in.drop(g);
   ++activity.busy;
 }
 

@@ -118,7 +118,7 @@ class Gradient {
   };
   // `left`, `right`: the sample values beside lanes 0 and P-1 (over the ring).
   [[gnu::always_inline]] void finish(float left, float right, GradientGroup<P, C>& o);
-  [[gnu::always_inline]] void emit(sim::Fifo<GradientGroup<P, C>>& out, const float* next_first);
+  [[gnu::always_inline]] void emit(GradientGroup<P, C>& o, const float* next_first);  // into a slot of the output
   const FrameSetup& frame_;
   bool gradients_;
   sim::Fifo<SampleGroup<P, C>> beam1_;

@@ -64,9 +64,17 @@ class Fifo {
   // of it (groups of the pipelines are hundreds of bytes).
   void drop() {
     if (!can_pop()) fail_empty("pop");
-    head_->ready = clock_->now + 1;  // free from the next cycle on
-    head_ = next(head_);
-    ++pops_;
+    release_head();
+  }
+  // The test and the read in one: the head entry if it is visible this cycle,
+  // else null. Then drop(seen) pops it without a second visibility test.
+  const T* visible() const { return can_pop() ? &head_->value : nullptr; }
+  // drop() of `seen`, an entry visible() or front() returned in this tick. It was
+  // visible then and stays so; the check is that it is still the head, so a
+  // second drop of it, or a stale entry, fails.
+  void drop(const T& seen) {
+    if (&seen != &head_->value) fail_not_head();
+    release_head();
   }
 
   // ---- producer side
@@ -81,11 +89,18 @@ class Fifo {
   // buffer of its own: the slot still holds an old entry, so the producer writes
   // every field, within its tick (the entry is visible from a later cycle).
   [[nodiscard]] T& push_slot() { return place(); }
+  // The test and the push in one: push_slot() if there is space this cycle, else
+  // null and no push.
+  [[nodiscard]] T* try_push_slot() { return can_push() ? &claim() : nullptr; }
 
  private:
   // Claims the tail slot for a push and returns where its value goes.
   T& place() {
     if (!can_push()) fail_full();
+    return claim();
+  }
+  // place() once can_push() holds.
+  T& claim() {
     Slot& s = *tail_;
     s.ready = clock_->now + full_after_;  // full, visible L cycles on
     tail_ = next(tail_);
@@ -100,7 +115,12 @@ class Fifo {
   // times. At peak C nothing is tracked any more: probe_ is null.
   void track_peak() {
     probe_ = next(probe_);
-    if (probe_->ready <= clock_->now) return;
+    if (probe_->ready > clock_->now) [[unlikely]]
+      grow_peak();
+  }
+  // Out of line: at most C calls, and inlined, its loop would take registers at
+  // every push site.
+  [[gnu::noinline]] void grow_peak() {
     peak_ = used();
     probe_ = peak_ < capacity_ ? slot_after(tail_, capacity_ - 1 - size_t(peak_)) : nullptr;
   }
@@ -148,7 +168,13 @@ class Fifo {
   };
 
   // Slot pointers rather than indices: no multiply by the slot size per access.
-  Slot* next(Slot* s) const { return ++s == end_ ? first_ : s; }
+  // Both ends read first, so that the wrap is a select, not a branch: a branch
+  // that goes the other way once a lap is mispredicted once a lap.
+  Slot* next(Slot* s) const {
+    Slot* const first = first_;
+    ++s;
+    return s == end_ ? first : s;
+  }
   Slot* slot_after(Slot* s, size_t k) const {  // k < capacity
     size_t j = size_t(s - first_) + k;
     return first_ + (j >= capacity_ ? j - capacity_ : j);
@@ -171,6 +197,17 @@ class Fifo {
     throw SimError("fifo '" + name_ + "': push into a full fifo at cycle " + std::to_string(clock_->now) +
                    " (occupancy " + std::to_string(size()) + "/" + std::to_string(capacity_) +
                    (popped ? ", " + std::to_string(popped) + " popped this cycle: free next cycle)" : ")"));
+  }
+  void release_head() {
+    head_->ready = clock_->now + 1;  // free from the next cycle on
+    head_ = next(head_);
+    ++pops_;
+  }
+
+  [[noreturn, gnu::cold, gnu::noinline]] void fail_not_head() const {
+    throw SimError("fifo '" + name_ + "': drop of an entry that is not the head at cycle " +
+                   std::to_string(clock_->now) + " (occupancy " + std::to_string(size()) + "/" +
+                   std::to_string(capacity_) + ": dropped already?)");
   }
   [[noreturn, gnu::cold, gnu::noinline]] void fail_empty(const char* op) const {
     throw SimError("fifo '" + name_ + "': " + op + " with no visible entry at cycle " +

@@ -128,6 +128,49 @@ TEST(Fifo, PushSlotIsAPushWrittenInPlace) {
   EXPECT_EQ(f.peak_occupancy(), 2u);
 }
 
+TEST(Fifo, VisibleAndDropSeenPopTheHeadWithOneTest) {
+  Clock clock;
+  Fifo<int> f(clock, "t.f", 3, 32);
+  EXPECT_EQ(f.visible(), nullptr);
+  f.push(4);
+  f.push(5);
+  EXPECT_EQ(f.visible(), nullptr);  // pushed this cycle
+  ++clock.now;
+  const int* seen = f.visible();
+  ASSERT_NE(seen, nullptr);
+  EXPECT_EQ(*seen, 4);
+  f.drop(*seen);
+  EXPECT_EQ(f.pops(), 1u);
+  EXPECT_PRED2(contains, error_of([&] { f.drop(*seen); }), "not the head");  // dropped already
+  const int* second = f.visible();
+  ASSERT_NE(second, nullptr);
+  EXPECT_EQ(*second, 5);
+  f.drop(*second);
+  EXPECT_EQ(f.visible(), nullptr);
+  EXPECT_TRUE(f.empty());
+}
+
+TEST(Fifo, TryPushSlotPushesOnlyWithSpace) {
+  Clock clock;
+  Fifo<int> f(clock, "t.f", 2, 32);
+  int* a = f.try_push_slot();
+  ASSERT_NE(a, nullptr);
+  *a = 1;
+  int* b = f.try_push_slot();
+  ASSERT_NE(b, nullptr);
+  *b = 2;
+  EXPECT_EQ(f.try_push_slot(), nullptr);  // full: no push
+  EXPECT_EQ(f.pushes(), 2u);
+  EXPECT_EQ(f.peak_occupancy(), 2u);
+  ++clock.now;
+  EXPECT_EQ(f.pop(), 1);
+  EXPECT_EQ(f.try_push_slot(), nullptr);  // the popped slot frees next cycle
+  ++clock.now;
+  ASSERT_NE(f.try_push_slot(), nullptr);
+  EXPECT_EQ(f.pop(), 2);
+  EXPECT_EQ(f.size(), 1u);
+}
+
 TEST(Fifo, PopFreesSpaceOnlyNextCycle) {
   Clock clock;
   Fifo<int> f(clock, "t.f", 2, 8);
@@ -236,8 +279,15 @@ TEST(Fifo, MatchesTwoPhaseReferenceUnderRandomTraffic) {
           --pops;
           const bool can = !ref.empty() && ref.front().second < clock.now;
           ASSERT_EQ(f.can_pop(), can) << "cycle " << clock.now;
+          ASSERT_EQ(f.visible() != nullptr, can) << "cycle " << clock.now;
           if (can) {
-            EXPECT_EQ(f.pop(), next_out++);
+            if (coin.stall()) {
+              EXPECT_EQ(f.pop(), next_out++);
+            } else {  // the one-test consumer
+              const int& seen = *f.visible();
+              EXPECT_EQ(seen, next_out++);
+              f.drop(seen);
+            }
             ref.erase(ref.begin());
           }
         } else {
@@ -245,8 +295,14 @@ TEST(Fifo, MatchesTwoPhaseReferenceUnderRandomTraffic) {
           const size_t space = capacity - (start + pushed_now);
           ASSERT_EQ(f.space(), space) << "cycle " << clock.now;
           ASSERT_EQ(f.can_push(), space > 0) << "cycle " << clock.now;
-          if (space > 0) {
+          if (space > 0 && coin.stall()) {
+            *f.try_push_slot() = next_in;  // the one-test producer
+          } else if (space > 0) {
             f.push(next_in);
+          } else {
+            ASSERT_EQ(f.try_push_slot(), nullptr) << "cycle " << clock.now;
+          }
+          if (space > 0) {
             ref.emplace_back(next_in++, clock.now);
             ++pushed_now;
             peak = std::max<uint64_t>(peak, start + pushed_now);
