@@ -350,6 +350,44 @@ void Gradient<P, C>::tick(sim::Fifo<SampleGroup<P, C>>& in, sim::Fifo<GradientGr
 // ---- Shader ---------------------------------------------------------------
 
 template <int P, bool C>
+const typename Shader<P, C>::Columns& Shader<P, C>::columns_of(const GroupPos& pos, const PlaneGeometry& pg) {
+  if (pos.section != columns_.section || pos.plane != columns_.plane) {
+    const Section& sec = sections_[size_t(pos.section)];
+    columns_ = {pos.section, pos.plane, sec.col0, std::max(int64_t(pg.u_lo) + pg.shift_i, int64_t(sec.out_lo)),
+                std::min(int64_t(pg.u_hi) + pg.shift_i + 1, int64_t(sec.out_hi))};
+  }
+  return columns_;
+}
+
+template <int P, bool C>
+template <bool kCropped, bool kAlpha>
+inline uint64_t Shader<P, C>::shade_lanes(const GradientGroup<P, C>& g, const PlaneGeometry& pg, int col0, int v,
+                                          uint32_t lanes, ShadedGroup<P>& o) const {
+  uint64_t classified = 0;
+  // Over all P lanes, unrolled: no loop exit to mispredict where the number of
+  // lanes holding a sample changes (at the volume's and the sections' edges).
+#pragma GCC unroll 16
+  for (int q = 0; q < P; ++q) {
+    if (!(lanes >> q & 1)) continue;
+    const float w = kCropped ? ops::visibility(frame_, pg.pos_i(col0 + q - pg.shift_i), pg.pos_j(v), pg.pos_k) : 1.0f;
+    o.weight[size_t(q)] = w;
+    if (!kAlpha || w == 0.0f) continue;
+    arith::Rgba c;  // classified upstream (pre) or here (post)
+    if constexpr (C)
+      c = g.colour[size_t(q)];
+    else
+      c = ops::classify_post(frame_, g.value[size_t(q)]);
+    // The hardware shades every such sample; the host skips the arithmetic for
+    // the golden's transparent black ones: shading them gives zeros, and a zero
+    // colour composites to no change (as the golden, which skips them).
+    if (!ops::transparent_black(c)) c = ops::modulate_and_shade(frame_, c, g.gradient[size_t(q)]);
+    o.colour[size_t(q)] = c;
+    ++classified;
+  }
+  return classified;
+}
+
+template <int P, bool C>
 void Shader<P, C>::tick(sim::Fifo<GradientGroup<P, C>>& in, sim::Fifo<ShadedGroup<P>>& out) {
   if (take_stall(stalls, activity)) return;
   const GradientGroup<P, C>* input = in.visible();
@@ -371,35 +409,23 @@ void Shader<P, C>::tick(sim::Fifo<GradientGroup<P, C>>& in, sim::Fifo<ShadedGrou
   o.gradient = g.gradient;
   o.weight.fill(0);  // lanes outside the volume or the section: weight 0, no colour
   o.colour.fill({});
-  const Section& sec = sections_[size_t(g.pos.section)];
+  // The lanes holding a sample, [q0, q1): column col0 + q in the section's
+  // window, on a beam inside the volume.
+  const Columns& cols = columns_of(g.pos, pg);
   const int v = g.pos.j - pg.shift_j;
-  // The lanes holding a sample, [q0, q1): u = col - shift_i in [u_lo, u_hi]
-  // and col = col0 + q in [out_lo, out_hi), on a beam inside the volume. In
-  // int64: the outermost sections' output bounds are the ints' limits.
-  const int col0 = sec.col0 + g.pos.g * P;
-  const auto lanes_from = [col0](int64_t col) { return col - col0; };
-  const int q0 = int(std::max({int64_t(0), lanes_from(int64_t(pg.u_lo) + pg.shift_i), lanes_from(sec.out_lo)}));
-  const int q1 = v >= pg.v_lo && v <= pg.v_hi
-                     ? int(std::min({int64_t(P), lanes_from(int64_t(pg.u_hi) + pg.shift_i + 1), lanes_from(sec.out_hi)}))
-                     : 0;
+  const int col0 = cols.col0 + g.pos.g * P;
+  // In the lists' form, which compiles to selects rather than branches.
+  const int q0 = int(std::max({int64_t(0), cols.lo - col0}));
+  const int q1 = v >= pg.v_lo && v <= pg.v_hi ? int(std::min({int64_t(P), cols.hi - col0})) : 0;
   if (q0 < q1) o.valid = (~0u >> (32 - q1)) & (~0u << q0);  // lanes q0 .. q1-1
-  uint64_t classified = 0;
-  for (int q = q0; q < q1; ++q) {
-    const float w = cropped_ ? ops::visibility(frame_, pg.pos_i(col0 + q - pg.shift_i), pg.pos_j(v), pg.pos_k) : 1.0f;
-    o.weight[size_t(q)] = w;
-    if (!alpha_ || w == 0.0f) continue;
-    arith::Rgba c;  // classified upstream (pre) or here (post)
-    if constexpr (C)
-      c = g.colour[size_t(q)];
-    else
-      c = ops::classify_post(frame_, g.value[size_t(q)]);
-    // The hardware shades every such sample; the host skips the arithmetic for
-    // the golden's transparent black ones: shading them gives zeros, and a zero
-    // colour composites to no change (as the golden, which skips them).
-    if (!ops::transparent_black(c)) c = ops::modulate_and_shade(frame_, c, g.gradient[size_t(q)]);
-    o.colour[size_t(q)] = c;
-    ++classified;
-  }
+  const uint32_t lanes = o.valid;
+  uint64_t classified;
+  if (cropped_)
+    classified = alpha_ ? shade_lanes<true, true>(g, pg, col0, v, lanes, o)
+                        : shade_lanes<true, false>(g, pg, col0, v, lanes, o);
+  else
+    classified = alpha_ ? shade_lanes<false, true>(g, pg, col0, v, lanes, o)
+                        : shade_lanes<false, false>(g, pg, col0, v, lanes, o);
   lut_reads += classified;
   shaded += classified;
   in.drop(g);

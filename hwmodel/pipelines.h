@@ -148,11 +148,28 @@ class Shader {
   std::optional<sim::StallInjector> stalls;
 
  private:
+  // The sample-grid columns whose lanes may hold a sample in a section and
+  // plane, [lo, hi): in the plane's rays and the section's outputs (int64: the
+  // outermost sections' output bounds are the ints' limits). Host-side, derived
+  // once per section and plane rather than per group.
+  struct Columns {
+    int section = -1, plane = -1;
+    int col0 = 0;  // the section's
+    int64_t lo = 0, hi = 0;
+  };
+  const Columns& columns_of(const GroupPos& pos, const PlaneGeometry& pg);
+  // The lanes of a group that hold a sample (bit q: lane q) into `o`; returns
+  // the lanes classified. Crop/clip and alpha are constants of the loop, which
+  // then tests neither per lane (most frames have no crop or clip planes).
+  template <bool kCropped, bool kAlpha>
+  [[gnu::always_inline]] uint64_t shade_lanes(const GradientGroup<P, C>& g, const PlaneGeometry& pg, int col0, int v,
+                                              uint32_t lanes, ShadedGroup<P>& o) const;
   const FrameSetup& frame_;
   const std::vector<Section>& sections_;
   bool alpha_;    // classified and shaded here (preintegration shades in the compositor)
   bool cropped_;  // crop or clip planes; else every sample's visibility is 1
   PlaneRegisters plane_;
+  Columns columns_;
 };
 
 }  // namespace vpsim::hw
