@@ -414,9 +414,11 @@ void Shader<P, C>::tick(sim::Fifo<GradientGroup<P, C>>& in, sim::Fifo<ShadedGrou
   const Columns& cols = columns_of(g.pos, pg);
   const int v = g.pos.j - pg.shift_j;
   const int col0 = cols.col0 + g.pos.g * P;
-  // In the lists' form, which compiles to selects rather than branches.
-  const int q0 = int(std::max({int64_t(0), cols.lo - col0}));
-  const int q1 = v >= pg.v_lo && v <= pg.v_hi ? int(std::min({int64_t(P), cols.hi - col0})) : 0;
+  // Both ends computed before the beam's test, so that each is a select rather
+  // than a branch (one group in a beam is cut at each end).
+  const int q0 = int(std::max(int64_t(0), cols.lo - col0));
+  const int q_end = int(std::min(int64_t(P), cols.hi - col0));
+  const int q1 = (v >= pg.v_lo) & (v <= pg.v_hi) ? q_end : 0;
   if (q0 < q1) o.valid = (~0u >> (32 - q1)) & (~0u << q0);  // lanes q0 .. q1-1
   const uint32_t lanes = o.valid;
   uint64_t classified;
