@@ -366,12 +366,18 @@ inline uint64_t Shader<P, C>::shade_lanes(const GradientGroup<P, C>& g, const Pl
   uint64_t classified = 0;
   // Over all P lanes, unrolled: no loop exit to mispredict where the number of
   // lanes holding a sample changes (at the volume's and the sections' edges).
+  // Each lane's weight and colour are written once: a lane without a sample
+  // has weight 0, and one not classified here no colour.
 #pragma GCC unroll 16
   for (int q = 0; q < P; ++q) {
-    if (!(lanes >> q & 1)) continue;
-    const float w = kCropped ? ops::visibility(frame_, pg.pos_i(col0 + q - pg.shift_i), pg.pos_j(v), pg.pos_k) : 1.0f;
+    const float w = !(lanes >> q & 1) ? 0.0f
+                    : kCropped        ? ops::visibility(frame_, pg.pos_i(col0 + q - pg.shift_i), pg.pos_j(v), pg.pos_k)
+                                      : 1.0f;
     o.weight[size_t(q)] = w;
-    if (!kAlpha || w == 0.0f) continue;
+    if (!kAlpha || w == 0.0f) {
+      o.colour[size_t(q)] = {};
+      continue;
+    }
     arith::Rgba c;  // classified upstream (pre) or here (post)
     if constexpr (C)
       c = g.colour[size_t(q)];
@@ -407,8 +413,6 @@ void Shader<P, C>::tick(sim::Fifo<GradientGroup<P, C>>& in, sim::Fifo<ShadedGrou
   o.valid = 0;
   o.value = g.value;
   o.gradient = g.gradient;
-  o.weight.fill(0);  // lanes outside the volume or the section: weight 0, no colour
-  o.colour.fill({});
   // The lanes holding a sample, [q0, q1): column col0 + q in the section's
   // window, on a beam inside the volume.
   const Columns& cols = columns_of(g.pos, pg);
