@@ -71,9 +71,11 @@ class Fifo {
   const T* visible() const { return can_pop() ? &head_->value : nullptr; }
   // drop() of `seen`, an entry visible() or front() returned in this tick. It was
   // visible then and stays so; the check is that it is still the head, so a
-  // second drop of it, or a stale entry, fails.
+  // second drop of it, or a stale entry, fails (and that the FIFO holds one: in
+  // a ring of one slot the head after a drop is the same slot).
   void drop(const T& seen) {
-    if (&seen != &head_->value) fail_not_head();
+    if (&seen != &head_->value || empty()) [[unlikely]]
+      fail_not_head();
     release_head();
   }
 

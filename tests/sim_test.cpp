@@ -148,6 +148,15 @@ TEST(Fifo, VisibleAndDropSeenPopTheHeadWithOneTest) {
   f.drop(*second);
   EXPECT_EQ(f.visible(), nullptr);
   EXPECT_TRUE(f.empty());
+  // One slot: after a drop the head is the same slot, empty now.
+  Fifo<int> one(clock, "t.one", 1, 32);
+  one.push(7);
+  ++clock.now;
+  const int* only = one.visible();
+  ASSERT_NE(only, nullptr);
+  one.drop(*only);
+  EXPECT_PRED2(contains, error_of([&] { one.drop(*only); }), "not the head");
+  EXPECT_EQ(one.pops(), 1u);
 }
 
 TEST(Fifo, TryPushSlotPushesOnlyWithSpace) {
