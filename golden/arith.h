@@ -37,14 +37,18 @@ inline float bilinear(float v00, float v10, float v01, float v11, float wi, floa
 // Between slice k (b0) and k+1 (b1). wk == 0 returns b0 without reading b1,
 // so the last slice needs no slice beyond it.
 inline float between_slices(float b0, float b1, float wk) { return wk == 0.0f ? b0 : lerp(b0, b1, wk); }
-// The same for a vector of lanes sharing one wk (the hardware's pipelines):
-// the test is made once, the lerp runs on the whole vector.
+// lerp over a vector of lanes sharing one weight (the hardware's pipelines),
+// into a new vector, so that the compiler sees no aliasing and vectorises it.
+template <size_t N>
+std::array<float, N> lerp_lanes(const std::array<float, N>& a, const std::array<float, N>& b, float w) {
+  std::array<float, N> o;
+  for (size_t q = 0; q < N; ++q) o[q] = lerp(a[q], b[q], w);
+  return o;
+}
+// between_slices for such a vector: the test is made once for all lanes.
 template <size_t N>
 std::array<float, N> between_slices(const std::array<float, N>& b0, const std::array<float, N>& b1, float wk) {
-  if (wk == 0.0f) return b0;
-  std::array<float, N> o;
-  for (size_t q = 0; q < N; ++q) o[q] = lerp(b0[q], b1[q], wk);
-  return o;
+  return wk == 0.0f ? b0 : lerp_lanes(b0, b1, wk);
 }
 
 inline Rgba lerp(const Rgba& a, const Rgba& b, float w) {

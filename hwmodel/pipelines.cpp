@@ -17,15 +17,6 @@ bool take_stall(std::optional<sim::StallInjector>& s, Activity& a) {
   return false;
 }
 
-// The per-lane arith::lerp over a whole lane vector, into a new vector (so
-// that the compiler sees no aliasing and vectorises it).
-template <size_t P>
-std::array<float, P> lerp_lanes(const std::array<float, P>& a, const std::array<float, P>& b, float w) {
-  std::array<float, P> o;
-  for (size_t q = 0; q < P; ++q) o[q] = arith::lerp(a[q], b[q], w);
-  return o;
-}
-
 }  // namespace
 
 // ---- Sequencer ------------------------------------------------------------
@@ -124,7 +115,7 @@ inline void InterpolateI<P, C>::lerp_i(const Group& c, const Group* next, Group&
     std::array<float, P> b;
     for (size_t q = 0; q + 1 < P; ++q) b[q] = a[q + 1];
     b[P - 1] = edge.q[k][edge_lane];
-    r[k] = lerp_lanes(a, b, wi);
+    r[k] = arith::lerp_lanes(a, b, wi);
   }
   o.q = r;
 }
@@ -170,7 +161,7 @@ inline void InterpolateJK<P, C>::sample(const ColumnGroup<P, C>& lo, const Colum
   const PlaneGeometry& g = plane_.of(frame_, lo.pos.plane);
   s.pos = lo.pos;
   decltype(lo.q) b;  // lerped in j
-  for (size_t k = 0; k < b.size(); ++k) b[k] = lerp_lanes(lo.q[k], hi.q[k], g.wj);
+  for (size_t k = 0; k < b.size(); ++k) b[k] = arith::lerp_lanes(lo.q[k], hi.q[k], g.wj);
   s.value = arith::between_slices(b[kValue0], b[kValue1], g.wk);
   s.grad_k = arith::between_slices(b[kDiffK0], b[kDiffK1], g.wk);
   if constexpr (C)

@@ -71,10 +71,11 @@ class Fifo {
   const T* visible() const { return can_pop() ? &head_->value : nullptr; }
   // drop() of `seen`, an entry visible() or front() returned in this tick. It was
   // visible then and stays so; the check is that it is still the head, so a
-  // second drop of it, or a stale entry, fails (and that the FIFO holds one: in
-  // a ring of one slot the head after a drop is the same slot).
+  // second drop of it, or a stale entry, fails (and that the head slot is full:
+  // in a ring of one slot the head after a drop is the same slot). Both tests
+  // read only the head slot, which the unit has just read.
   void drop(const T& seen) {
-    if (&seen != &head_->value || empty()) [[unlikely]]
+    if (&seen != &head_->value || head_->ready < kFull) [[unlikely]]
       fail_not_head();
     release_head();
   }
