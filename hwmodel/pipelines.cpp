@@ -413,7 +413,8 @@ void Shader<P, C>::tick(sim::Fifo<GradientGroup<P, C>>& in, sim::Fifo<ShadedGrou
   // than a branch (one group in a beam is cut at each end).
   const int q0 = int(std::max(int64_t(0), cols.lo - col0));
   const int q_end = int(std::min(int64_t(P), cols.hi - col0));
-  const int q1 = (v >= pg.v_lo) & (v <= pg.v_hi) ? q_end : 0;
+  const bool on_beam = (v >= pg.v_lo) & (v <= pg.v_hi);
+  const int q1 = on_beam ? q_end : 0;
   if (q0 < q1) o.valid = (~0u >> (32 - q1)) & (~0u << q0);  // lanes q0 .. q1-1
   const uint32_t lanes = o.valid;
   uint64_t classified;
