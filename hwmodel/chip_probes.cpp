@@ -108,9 +108,7 @@ std::unique_ptr<ChipProbes> make_chip_probes(const ChipParts<P, C>& c) {
   cp.planes_issued = [&q = c.sequencer] { return q.planes_read(); };
   cp.estimated_cycles = estimated_cycles(c.config, f);
   cp.slice_reads = [&sl = c.slices] {
-    uint64_t n = 0;
-    for (int q = 0; q < sl.pipelines(); ++q) n += sl.bank(q).reads();
-    return n;
+    return uint64_t(sl.pipelines()) * sl.banks().reads();  // a row read reads every bank
   };
   cp.slice_writes = [&l = c.loader] { return l.voxel_writes(); };
   cp.samples = [&k = c.compositor] { return k.samples; };
@@ -177,12 +175,12 @@ std::unique_ptr<ChipProbes> make_chip_probes(const ChipParts<P, C>& c) {
   add_lanes<P>(s, c.shaded, "shaded", ni, w);
   // ---- slice memories and the loader
   for (int q = 0; q < P; ++q) {
-    const auto& bank = c.slices.bank(q);
-    const std::string n = "slices.bank" + std::to_string(q);
+    const auto& banks = c.slices.banks();
+    const std::string n = banks.bank_name(unsigned(q));
     s.add_increase(n + ".reads", bits_for(4), "voxel reads this cycle (the sequencer's four slices)",
-                   [&bank] { return bank.reads(); }, kActivity);
+                   [&banks] { return banks.reads(); }, kActivity);
     s.add_increase(n + ".writes", bits_for(SliceMemory::kWritePorts), "voxel writes this cycle (the loader)",
-                   [&bank] { return bank.writes(); }, kMemory);
+                   [&banks, q] { return banks.writes(unsigned(q)); }, kMemory);
   }
   const auto& ld = c.loader;
   const int slots = c.slices.slots();

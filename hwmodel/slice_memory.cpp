@@ -26,29 +26,18 @@ int burst_extent(const VoxelMapper& m, int a) {
 }
 }  // namespace
 
+// Four reads per cycle (slices t-1 .. t+2); writes: a burst's words and their
+// edge copies can land in one bank in one cycle.
 SliceMemory::SliceMemory(const sim::Clock& clock, const FrameSetup& frame, int pipelines, int slots, int groups,
                          int voxel_bits)
     : pipelines_(pipelines), slots_(slots),
-      layout_{std::countr_zero(unsigned(pipelines)), groups, frame.pdims[1] + 2} {  // beams -1 .. Nj
-  VPSIM_CHECK(pipelines > 0 && pipelines <= kMaxBanks && (pipelines & (pipelines - 1)) == 0 && groups > 0);
-  const size_t entries = size_t(slots) * size_t(layout_.beams) * size_t(groups);
-  // Four reads per cycle (slices t-1 .. t+2); writes: a burst's words and their
-  // edge copies can land in one bank in one cycle.
-  for (int q = 0; q < pipelines; ++q)
-    banks_.push_back(std::make_unique<sim::Sram<uint16_t>>(clock, "slices.bank" + std::to_string(q), entries,
-                                                           unsigned(voxel_bits), 4, kWritePorts));
-  for (int q = 0; q < pipelines; ++q) bank_ptr_[q] = banks_[size_t(q)].get();
+      layout_{std::countr_zero(unsigned(pipelines)), groups, frame.pdims[1] + 2},  // beams -1 .. Nj
+      banks_(clock, "slices", unsigned(pipelines), size_t(slots) * size_t(frame.pdims[1] + 2) * size_t(groups),
+             unsigned(voxel_bits), 4, kWritePorts) {
+  VPSIM_CHECK(pipelines > 0 && (pipelines & (pipelines - 1)) == 0 && groups > 0);
 }
 
-uint64_t SliceMemory::storage_bits() const {
-  uint64_t bits = 0;
-  for (const auto& b : banks_) bits += b->storage_bits();
-  return bits;
-}
-
-void SliceMemory::register_stats(sim::Registry& registry) {
-  for (auto& b : banks_) registry.add(*b);
-}
+void SliceMemory::register_stats(sim::Registry& registry) { registry.add(banks_); }
 
 SliceLoader::SliceLoader(const sim::Clock& clock, const FrameSetup& frame, VoxelMemory& memory, SliceMemory& slices,
                          std::vector<int> order, std::vector<Section> sections, int burst_depth)
@@ -208,12 +197,10 @@ void SliceLoader::write_back() {
   const PendingWrite* const end = pending_.data() + pending_end_;
   int* const remaining = remaining_.data();
   uint64_t* const completed_at = completed_at_.data();
-  SliceMemory& slices = slices_;
-  const PendingWrite* w = first;
-  for (; w != end; ++w) {
-    if (!slices.try_write_at(w->bank, w->addr, w->v)) break;  // its bank's ports are taken this cycle
-    if (--remaining[w->entry] == 0) completed_at[w->entry] = now;
-  }
+  // Up to the first whose bank's ports are taken this cycle.
+  const PendingWrite* const w = slices_.write_in_order(first, end, [=](const PendingWrite& p) {
+    if (--remaining[p.entry] == 0) completed_at[p.entry] = now;
+  });
   if (w == first) return;
   writes_ += uint64_t(w - first);
   progress_ = true;

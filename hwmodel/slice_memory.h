@@ -27,8 +27,8 @@
 #include "hwmodel/sections.h"
 #include "hwmodel/voxel_memory/voxel_memory.h"
 #include "sim/host_memory.h"
+#include "sim/banked_sram.h"
 #include "sim/registry.h"
-#include "sim/sram.h"
 
 namespace vpsim::hw {
 
@@ -51,40 +51,31 @@ class SliceMemory {
   int pipelines() const { return pipelines_; }
   int groups_per_beam() const { return layout_.groups; }
   const Layout& layout() const { return layout_; }
-  uint64_t storage_bits() const;
-  // The voxels of group g (local columns g*P .. g*P + P-1) of beam j in
-  // `slot`: lane q's from bank q, all at one address. P must be pipelines().
-  template <int P>
-  void read_group(int g, int j, int slot, uint16_t (&v)[P]) {
-    const size_t a = layout_.group_address(g, j, slot);
-    for (int q = 0; q < P; ++q) v[q] = bank_ptr_[q]->read(a);
-  }
-  // read_group for S slots at once, v[s] from slots[s]: one port check per bank.
+  uint64_t storage_bits() const { return banks_.storage_bits(); }
+  // The voxels of group g (local columns g*P .. g*P + P-1) of beam j in S
+  // slots, v[s] from slots[s]: lane q's from bank q, all banks at one address.
+  // P must be pipelines().
   template <int S, int P>
   void read_groups(int g, int j, const int (&slots)[S], uint16_t (&v)[S][P]) {
     size_t a[S];
     for (int s = 0; s < S; ++s) a[s] = layout_.group_address(g, j, slots[s]);
-    for (int q = 0; q < P; ++q) {
-      uint16_t b[S];
-      bank_ptr_[q]->read_n(a, b);
-      for (int s = 0; s < S; ++s) v[s][q] = b[s];
-    }
+    banks_.read_rows(a, v);
   }
-  void write(int l, int j, int slot, uint16_t v) { bank_ptr_[bank_of(l)]->write(layout_.address(l, j, slot), v); }
-  // write() with bank and address already worked out (the loader's write buffer),
-  // if the bank has a write port left this cycle; else false.
-  bool try_write_at(size_t bank, size_t addr, uint16_t v) { return bank_ptr_[bank]->try_write(addr, v); }
-  size_t bank_of(int l) const { return layout_.bank(l); }
-  const sim::Sram<uint16_t>& bank(int q) const { return *banks_[size_t(q)]; }  // for traces
+  // Voxel writes with bank and address already worked out (the loader's write
+  // buffer), in order while their banks have write ports this cycle: returns
+  // the first not written (BankedSram::write_in_order).
+  template <class W, class Written>
+  const W* write_in_order(const W* first, const W* last, Written&& written) {
+    return banks_.write_in_order(first, last, written);
+  }
+  const sim::BankedSram<uint16_t>& banks() const { return banks_; }  // for traces
   static constexpr unsigned kWritePorts = 4;  // per bank and cycle: half a 2x2x2 block
-  static constexpr int kMaxBanks = 16;
   void register_stats(sim::Registry& registry);
 
  private:
   int pipelines_, slots_;
   Layout layout_;
-  std::vector<std::unique_ptr<sim::Sram<uint16_t>>> banks_;
-  sim::Sram<uint16_t>* bank_ptr_[kMaxBanks] = {};  // banks_[q].get(): one load less per access
+  sim::BankedSram<uint16_t> banks_;  // "slices.bank<q>"
 };
 
 class SliceLoader {

@@ -9,6 +9,7 @@
 #include <unordered_set>
 #include <vector>
 
+#include "sim/banked_sram.h"
 #include "sim/delay.h"
 #include "sim/fifo.h"
 #include "sim/sram.h"
@@ -39,6 +40,19 @@ class Registry {
     stats_->add_counter(s.name() + ".writes", "accesses", "writes through the write ports", &s.writes());
     stats_->add_counter(s.name() + ".storage_bits", "bits", "on-chip storage: entries x entry width",
                         &s.storage_bits());
+  }
+
+  // Every bank as the Sram it stands for: "<name>.bank<q>" and its counters.
+  template <class T>
+  void add(const BankedSram<T>& s) {
+    for (unsigned q = 0; q < s.banks(); ++q) {
+      const std::string n = s.bank_name(q);
+      add_component("sram", n, [&s, q] { return s.describe(q); });
+      stats_->add_counter(n + ".reads", "accesses", "reads through the read ports", &s.reads());
+      stats_->add_counter(n + ".writes", "accesses", "writes through the write ports", &s.writes(q));
+      stats_->add_counter(n + ".storage_bits", "bits", "on-chip storage: entries x entry width",
+                          &s.bank_storage_bits());
+    }
   }
 
   template <class T>

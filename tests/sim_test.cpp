@@ -5,11 +5,14 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <memory>
+#include <random>
 #include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "sim/banked_sram.h"
 #include "sim/clock.h"
 #include "sim/delay.h"
 #include "sim/error.h"
@@ -576,6 +579,115 @@ TEST(Sram, PortsResetEachCycleAfterAnyAccess) {
   EXPECT_EQ(s.writes(), 4u);
 }
 
+// ---------------------------------------------------------------- BankedSram
+
+TEST(BankedSram, RowReadsSeeTheStartOfTheCycleAndCountOnEveryBank) {
+  Clock clock;
+  BankedSram<uint16_t> s(clock, "slices", 4, 8, 12, 2, 1);
+  EXPECT_TRUE(s.try_write(2, 5, 7));
+  EXPECT_FALSE(s.try_write(2, 6, 8));  // bank 2's one port is taken: no write, no error
+  EXPECT_TRUE(s.try_write(3, 5, 9));   // bank 3 has its own
+  const size_t rows[2] = {5, 0};
+  uint16_t out[2][4];
+  s.read_rows(rows, out);
+  EXPECT_EQ(out[0][2], 0);  // the writes land next cycle
+  EXPECT_EQ(s.peek(2, 5), 0);
+  ++clock.now;
+  EXPECT_EQ(s.peek(2, 5), 7);
+  s.read_rows<4, 1>({5}, reinterpret_cast<uint16_t(&)[1][4]>(out[0]));
+  EXPECT_EQ(out[0][0], 0);
+  EXPECT_EQ(out[0][2], 7);
+  EXPECT_EQ(out[0][3], 9);
+  EXPECT_EQ(s.reads(), 3u);  // row reads: each read every bank once
+  EXPECT_EQ(s.writes(2), 1u);
+  EXPECT_EQ(s.writes(3), 1u);
+  EXPECT_EQ(s.writes(0), 0u);
+  EXPECT_EQ(s.storage_bits(), 4u * 8u * 12u);
+  EXPECT_EQ(s.bank_storage_bits(), 8u * 12u);
+}
+
+// The same random traffic through a BankedSram and through one Sram per bank
+// (row reads as a read of each bank, writes through try_write and
+// write_in_order): the same values, refusals and counts.
+TEST(BankedSram, BehavesAsOneSramPerBank) {
+  constexpr int B = 4;
+  Clock clock;
+  BankedSram<uint16_t> banked(clock, "b", B, 16, 12, 3, 2);
+  std::vector<std::unique_ptr<Sram<uint16_t>>> banks;
+  for (int q = 0; q < B; ++q) banks.push_back(std::make_unique<Sram<uint16_t>>(clock, "s", 16, 12, 3, 2));
+  struct W {
+    unsigned bank;
+    size_t addr;
+    uint16_t v;
+  };
+  std::mt19937 rng(7);
+  for (; clock.now < 400; clock.now += 1 + rng() % 2) {
+    const int reads = int(rng() % 4);  // up to the three ports
+    for (int r = 0; r < reads; ++r) {
+      const size_t row = rng() % 16;
+      uint16_t got[1][B];
+      banked.read_rows<B, 1>({row}, got);
+      for (int q = 0; q < B; ++q) ASSERT_EQ(got[0][q], banks[size_t(q)]->read(row)) << "cycle " << clock.now;
+    }
+    // A buffer of writes to distinct entries, drained in order while ports last.
+    std::vector<W> buffer;
+    for (int n = int(rng() % 10); n > 0; --n) {
+      const W w{unsigned(rng() % B), size_t(rng() % 16), uint16_t(rng() % 4096)};
+      if (std::none_of(buffer.begin(), buffer.end(), [&](const W& o) { return o.bank == w.bank && o.addr == w.addr; }))
+        buffer.push_back(w);
+    }
+    size_t written = 0;
+    const W* stop = banked.write_in_order(buffer.data(), buffer.data() + buffer.size(), [&](const W& w) {
+      ASSERT_EQ(&w, &buffer[written]);
+      ++written;
+    });
+    size_t expected = 0;
+    while (expected < buffer.size() &&
+           banks[buffer[expected].bank]->try_write(buffer[expected].addr, buffer[expected].v))
+      ++expected;
+    ASSERT_EQ(written, expected) << "cycle " << clock.now;
+    ASSERT_EQ(stop, buffer.data() + expected);
+  }
+  for (int q = 0; q < B; ++q) {
+    EXPECT_EQ(banked.writes(unsigned(q)), banks[size_t(q)]->writes());
+    EXPECT_EQ(banked.reads(), banks[size_t(q)]->reads());
+    for (size_t a = 0; a < 16; ++a) EXPECT_EQ(banked.peek(unsigned(q), a), banks[size_t(q)]->peek(a));
+  }
+  EXPECT_GT(banked.writes(0), 50u);
+}
+
+TEST(BankedSram, ErrorsNameTheBankTheAddressAndTheCycle) {
+  Clock clock;
+  clock.now = 4;
+  BankedSram<uint16_t> s(clock, "slices", 2, 8, 12, 2, 1);
+  uint16_t out[2][2];
+  const size_t two[2] = {1, 2};
+  s.read_rows(two, out);
+  EXPECT_PRED2(contains, error_of([&] { s.read_rows<2, 1>({3}, reinterpret_cast<uint16_t(&)[1][2]>(out[0])); }),
+               "sram 'slices.bank0': read of address 3 at cycle 4 exceeds its 2 read ports");
+  ++clock.now;
+  const size_t bad[2] = {1, 8};
+  EXPECT_PRED2(contains, error_of([&] { s.read_rows(bad, out); }), "'slices.bank0': read address 8 at cycle 5 (entries 8)");
+  ++clock.now;
+  const size_t three[3] = {0, 1, 2};  // one more than the ports: the third fails
+  uint16_t out3[3][2];
+  EXPECT_PRED2(contains, error_of([&] { s.read_rows(three, out3); }), "read of address 2 at cycle 6 exceeds");
+  EXPECT_PRED2(contains, error_of([&] { s.try_write(1, 9, 0); }), "'slices.bank1': write address 9 at cycle 6");
+  EXPECT_PRED2(contains, error_of([&] { s.try_write(2, 0, 0); }), "'slices bank 2': write address 0");
+  struct W {
+    unsigned bank;
+    size_t addr;
+    uint16_t v;
+  };
+  const W again[2] = {{1, 3, 1}, {1, 3, 2}};
+  // With one write port the second is refused (ports are checked first); with two it is an error.
+  EXPECT_EQ(s.write_in_order(again, again + 2, [](const W&) {}), again + 1);
+  BankedSram<uint16_t> wide(clock, "two", 2, 8, 12, 1, 2);
+  EXPECT_PRED2(contains, error_of([&] { wide.write_in_order(again, again + 2, [](const W&) {}); }),
+               "'two.bank1': second write in one cycle to address 3 at cycle 6");
+  EXPECT_PRED2(contains, error_of([] { Clock c; BankedSram<int> z(c, "z", 17, 1, 1, 1, 1); }), "needs 1 to 16 banks");
+}
+
 // ---------------------------------------------------------------- Delay
 
 TEST(Delay, OutputExactlyLatencyCyclesLater) {
@@ -675,6 +787,13 @@ TEST(Registry, AddsComponentCountersAndDumpsState) {
   reg.add(s);
   reg.add(d);
   reg.add_unit("pipe0.shade", [] { return "idle"; });
+  BankedSram<int> banked(clock, "slices", 2, 8, 12, 1, 1);
+  reg.add(banked);  // each bank as an Sram of its own
+  EXPECT_TRUE(banked.try_write(1, 0, 5));
+  EXPECT_EQ(stats.value("slices.bank1.writes"), 1.0);
+  EXPECT_EQ(stats.value("slices.bank0.writes"), 0.0);
+  EXPECT_EQ(stats.value("slices.bank0.storage_bits"), 96.0);
+  EXPECT_PRED2(contains, reg.dump(), "sram  slices.bank1  8 x 12 bits, 0 reads, 1 writes");
   EXPECT_PRED2(contains, error_of([&] { reg.add(f); }), "duplicate component name 'pipe0.beam'");
   f.push(1);
   d.push(2);
