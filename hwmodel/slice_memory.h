@@ -18,16 +18,18 @@
 // straddle two sections are read once for each (`bursts_section_edge`).
 #pragma once
 
+#include <algorithm>
+#include <array>
 #include <cstdint>
-#include <memory>
+#include <utility>
 #include <vector>
 
 #include "golden/frame.h"
 #include "hwmodel/hw_config.h"
 #include "hwmodel/sections.h"
 #include "hwmodel/voxel_memory/voxel_memory.h"
-#include "sim/host_memory.h"
 #include "sim/banked_sram.h"
+#include "sim/host_memory.h"
 #include "sim/registry.h"
 
 namespace vpsim::hw {
