@@ -174,8 +174,8 @@ std::unique_ptr<ChipProbes> make_chip_probes(const ChipParts<P, C>& c) {
   add_lanes<P>(s, c.gradients, "gradients", ni, w);
   add_lanes<P>(s, c.shaded, "shaded", ni, w);
   // ---- slice memories and the loader
+  const auto& banks = c.slices.banks();
   for (int q = 0; q < P; ++q) {
-    const auto& banks = c.slices.banks();
     const std::string n = banks.bank_name(unsigned(q));
     s.add_increase(n + ".reads", bits_for(4), "voxel reads this cycle (the sequencer's four slices)",
                    [&banks] { return banks.reads(); }, kActivity);

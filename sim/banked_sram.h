@@ -65,20 +65,12 @@ class BankedSram {
   // A write to one bank if it has a write port left this cycle; else false
   // (and no write): for a unit that holds a write until its bank has a port.
   bool try_write(unsigned bank, size_t addr, T value) {
-    sync();
-    if (bank >= banks_) [[unlikely]]
-      fail_address(bank, "write", addr);
-    if (writes_now_[bank] == write_ports_) return false;
-    if (addr >= entries_) [[unlikely]]
-      fail_address(bank, "write", addr);
-    const size_t i = addr * banks_ + bank;
-    if (staged_at_[i] == cycle_) [[unlikely]]
-      fail_address(bank, "second write in one cycle to", addr);
-    staged_at_[i] = cycle_;
-    staged_[staged_count_++] = {i, value};
-    ++writes_now_[bank];
-    ++writes_[bank];
-    return true;
+    const struct {
+      unsigned bank;
+      size_t addr;
+      T v;
+    } w{bank, addr, value};
+    return write_in_order(&w, &w + 1, [](const auto&) {}) != &w;
   }
 
   // try_write() of writes [first, last) in order, until one finds its bank's

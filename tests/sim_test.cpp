@@ -607,8 +607,9 @@ TEST(BankedSram, RowReadsSeeTheStartOfTheCycleAndCountOnEveryBank) {
 }
 
 // The same random traffic through a BankedSram and through one Sram per bank
-// (row reads as a read of each bank, writes through try_write and
-// write_in_order): the same values, refusals and counts.
+// (a row read as a read of each bank; a buffer of writes drained by
+// write_in_order, and by try_write on the Srams until one refuses): the same
+// values, refusals and counts.
 TEST(BankedSram, BehavesAsOneSramPerBank) {
   constexpr int B = 4;
   Clock clock;
