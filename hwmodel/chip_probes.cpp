@@ -134,8 +134,9 @@ std::unique_ptr<ChipProbes> make_chip_probes(const ChipParts<P, C>& c) {
                kPerBeam);
   s.add_signed("interp.sequencer.group", w.group, "group g to issue next", [&seq] { return seq.group(); },
                kEveryCycle);
-  s.add_level("interp.sequencer.planes_done", bits_for(uint64_t(f.planes)), "planes issued completely",
-              [&seq] { return uint64_t(seq.planes_read()); }, kPerPlane);
+  s.add_level("interp.sequencer.planes_done", bits_for(uint64_t(f.planes) * uint64_t(cp.sections)),
+              "planes issued completely, over all sections", [&seq] { return uint64_t(seq.planes_read()); },
+              kPerPlane);
   add_fifo(s, c.columns, "link.columns");
   add_head(s, c.columns, "link.columns", w);
   add_activity(s, "interp.lerp_i", c.interp_i.activity);
@@ -163,9 +164,10 @@ std::unique_ptr<ChipProbes> make_chip_probes(const ChipParts<P, C>& c) {
               "rays finished into the base-plane memory", [&k = c.compositor] { return uint64_t(k.pixels_written); },
               kPerPlane);
   const auto& states = c.compositor.states();
-  s.add_increase("compositor.ray_states.reads", bits_for(P), "ray-state reads this cycle",
+  // As wide as the SRAM's ports: the lanes' and the mover's.
+  s.add_increase("compositor.ray_states.reads", bits_for(states.read_ports()), "ray-state reads this cycle",
                  [&states] { return states.reads(); }, kPerBeam);
-  s.add_increase("compositor.ray_states.writes", bits_for(P), "ray-state writes this cycle",
+  s.add_increase("compositor.ray_states.writes", bits_for(states.write_ports()), "ray-state writes this cycle",
                  [&states] { return states.writes(); }, kPerBeam);
   // ---- the pipelines, lane by lane
   add_lanes<P>(s, c.columns, "columns", ni, w);

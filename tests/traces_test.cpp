@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <numeric>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -24,6 +25,7 @@
 #include "golden/scene.h"
 #include "golden/volume.h"
 #include "hwmodel/chip.h"
+#include "hwmodel/sections.h"
 #include "tests/vcd_check.h"
 #include "traces/trace_set.h"
 #include "traces/vcd_writer.h"
@@ -149,6 +151,34 @@ TEST_F(Traces, VcdIsValidAndItsSignalsAddUpToTheStats) {
   for (const char* n : {"pipe0.shaded.valid", "pipe3.columns.column", "link.samples.count", "voxmem.m2.bank1.row",
                         "interp.sequencer.beam", "slices.bank0.reads", "gradient.beam_fifo2.count"})
     EXPECT_TRUE(f.changes.count(n)) << n;
+}
+
+// Every signal's width holds every value it takes, for every lane count, with and
+// without sections: planes_done counts the planes of every section (it once had
+// the width of one section's), and the ray-state SRAM has a port more than P (at
+// P = 1 its read count once outgrew its 1 bit). Either overflow stopped the run.
+TEST_F(Traces, VcdWidthsHoldEveryValueForEveryLaneCountAndSectioning) {
+  const std::string volume = "builtin:marschner-lobb?dims=20x17x15&bits=12";
+  const FrameSetup frame = make_frame(default_scene(), load_volume(volume));
+  for (const int pipelines : {1, 2, 16})
+    for (const int width : {0, 7}) {
+      SCOPED_TRACE("P = " + std::to_string(pipelines) + ", section_width " + std::to_string(width));
+      TraceOptions o;
+      o.vcd = "w.vcd";
+      hw::HwConfig h;
+      h.pipelines = pipelines;
+      h.section_width = width;
+      simulate(o, h, volume);
+      const test::VcdFile f = test::read_vcd(slurp(dir_ / "w.vcd"), true);
+      ASSERT_TRUE(f.errors.empty()) << f.errors.front();
+      std::vector<int> order(size_t(frame.planes));
+      std::iota(order.begin(), order.end(), 0);
+      const size_t sections = hw::make_sections(frame, width, pipelines, order).size();
+      EXPECT_EQ(sections, width ? 3u : 1u);
+      const auto& done = f.changes.at("interp.sequencer.planes_done");
+      ASSERT_FALSE(done.empty());
+      EXPECT_EQ(std::stoull(done.back().second, nullptr, 2), uint64_t(frame.planes) * uint64_t(sections));
+    }
 }
 
 TEST_F(Traces, VcdRoundTripsThroughFstPreservingEveryChange) {
