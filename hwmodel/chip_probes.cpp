@@ -86,6 +86,90 @@ std::function<int()> newest_plane(const sim::Fifo<G>& f) {
   };
 }
 
+// ---- The memory side: the same for every P and C, so compiled once rather than
+// in each of make_chip_probes's instantiations.
+
+// Slice slots holding a slice still needed. Entries are (section, slice) pairs in
+// loading order (slice_memory.h).
+std::function<uint64_t()> slots_used(const SliceLoader& ld) {
+  return [&ld] { return uint64_t(ld.entries_allocated() - std::min(ld.entries_allocated(), ld.entries_released())); };
+}
+
+void add_memory_counters(ChipProbes& cp, const SliceMemory& slices, const SliceLoader& loader) {
+  cp.slice_reads = [&slices] {
+    return uint64_t(slices.pipelines()) * slices.banks().reads();  // a row read reads every bank
+  };
+  cp.slice_writes = [&loader] { return loader.voxel_writes(); };
+  cp.bursts_requested = [&loader] { return loader.requested_bursts(); };
+}
+
+// The slice memories, the loader and the voxel memory.
+void add_memory_signals(sim::ProbeSet& s, const SliceMemory& slices, const SliceLoader& ld, const VoxelMemory& mem) {
+  const SdramConfig& mc = mem.config();
+  const auto& banks = slices.banks();
+  for (int q = 0; q < slices.pipelines(); ++q) {
+    const std::string n = banks.bank_name(unsigned(q));
+    s.add_increase(n + ".reads", bits_for(4), "voxel reads this cycle (the sequencer's four slices)",
+                   [&banks] { return banks.reads(); }, kActivity);
+    s.add_increase(n + ".writes", bits_for(SliceMemory::kWritePorts), "voxel writes this cycle (the loader)",
+                   [&banks, q] { return banks.writes(unsigned(q)); }, kMemory);
+  }
+  const int slots = slices.slots();
+  s.add_level("loader.slots_used", bits_for(uint64_t(slots)), "slice slots holding a slice still needed",
+              slots_used(ld), kPerPlane);
+  s.add_level("loader.slices_complete", bits_for(uint64_t(slots)), "of those, slices wholly on chip", [&ld] {
+    uint64_t n = 0;
+    for (int k = std::max(0, ld.entries_released()); k < ld.entries_allocated(); ++k) n += ld.complete(k);
+    return n;
+  }, kPerPlane);
+  s.add_level("loader.write_buffer", 16, "voxel writes waiting in the de-skew buffer",
+              [&ld] { return uint64_t(ld.write_buffer()); }, kMemory);
+  s.add_level("loader.request_queue", bits_for(2 * uint64_t(mem.mapper().bursts())), "bursts queued, not yet requested",
+              [&ld] { return uint64_t(ld.queued_bursts()); }, kMemory);
+  s.add_increase("loader.request", 1, "a burst request issued this cycle", [&ld] { return ld.requested_bursts(); },
+                 kMemory);
+  // ---- the voxel memory
+  add_fifo(s, mem.response_fifo(), "voxmem.responses", kMemory);
+  const unsigned per_tick = unsigned((mc.mem_ratio() + mc.pipe_ratio() - 1) / mc.pipe_ratio());
+  const unsigned cmd_bits = bits_for(per_tick);
+  for (unsigned m = 0; m < mem.modules(); ++m) {
+    const std::string n = "voxmem.m" + std::to_string(m);
+    const VoxelMemory::Counters& k = mem.counters(m);
+    add_fifo(s, mem.request_fifo(m), n + ".requests", kMemory);
+    s.add_level(n + ".queued", bits_for(mc.queue_depth), "requests in the controller's queue",
+                [&mem, m] { return uint64_t(mem.queued(m)); }, kMemory);
+    s.add_level(n + ".in_flight", bits_for(mc.return_depth), "READs issued, data not yet delivered",
+                [&mem, m] { return uint64_t(mem.in_flight(m)); }, kMemory);
+    s.add_level(n + ".refresh_due", 8, "REFRESHes owed",
+                [&mem, m] { return uint64_t(std::min(255u, mem.refresh_due(m))); }, kBank);
+    s.add_increase(n + ".busy", 1, "a request queued or in flight", [&k] { return k.busy; }, kActivity);
+    s.add_increase(n + ".act", cmd_bits, "ACTIVATE commands this pipeline cycle", [&k] { return k.activates; }, kBank);
+    s.add_increase(n + ".read", cmd_bits, "READ commands this pipeline cycle",
+                   [&k] { return k.row_hits + k.row_misses; }, kMemory);
+    s.add_increase(n + ".pre", cmd_bits, "PRECHARGE commands this pipeline cycle", [&k] { return k.precharges; },
+                   kBank);
+    s.add_increase(n + ".ref", cmd_bits, "REFRESH commands this pipeline cycle", [&k] { return k.refreshes; }, kBank);
+    for (unsigned b = 0; b < mc.banks; ++b) {
+      const std::string bn = n + ".bank" + std::to_string(b);
+      s.add_level(bn + ".open", 1, "a row is open (activated)",
+                  [&mem, m, b] { return uint64_t(mem.open_row(m, b) >= 0); }, kBank);
+      s.add_signed(bn + ".row", signed_bits_for(mc.rows_per_bank()), "the open row (-1: precharged)",
+                   [&mem, m, b] { return mem.open_row(m, b); }, kBank);
+    }
+  }
+}
+
+// Their buffers for timelines, after the pipelines' links.
+void add_memory_buffers(ChipProbes& cp, const SliceMemory& slices, const SliceLoader& ld, const VoxelMemory& mem) {
+  cp.buffers.push_back({"slices.slots_used", uint64_t(slices.slots()), slots_used(ld)});
+  cp.buffers.push_back({"loader.write_buffer", 64, [&ld] { return uint64_t(ld.write_buffer()); }});
+  const auto fifo = [&cp](const auto& f, const std::string& name) {
+    cp.buffers.push_back({name, f.capacity(), [&f] { return uint64_t(f.size()); }});
+  };
+  fifo(mem.response_fifo(), "voxmem.responses");
+  for (unsigned m = 0; m < mem.modules(); ++m) fifo(mem.request_fifo(m), "voxmem.m" + std::to_string(m) + ".requests");
+}
+
 }  // namespace
 
 template <int P, bool C>
@@ -95,7 +179,6 @@ std::unique_ptr<ChipProbes> make_chip_probes(const ChipParts<P, C>& c) {
   sim::ProbeSet& s = cp.signals;
   const FrameSetup& f = c.frame;
   const VoxelMemory& mem = c.memory;
-  const SdramConfig& mc = mem.config();
 
   cp.memory = &mem;
   cp.clock_mhz = c.config.clock_mhz();
@@ -107,12 +190,8 @@ std::unique_ptr<ChipProbes> make_chip_probes(const ChipParts<P, C>& c) {
   cp.section = [&q = c.sequencer] { return q.section(); };
   cp.planes_issued = [&q = c.sequencer] { return q.planes_read(); };
   cp.estimated_cycles = estimated_cycles(c.config, f);
-  cp.slice_reads = [&sl = c.slices] {
-    return uint64_t(sl.pipelines()) * sl.banks().reads();  // a row read reads every bank
-  };
-  cp.slice_writes = [&l = c.loader] { return l.voxel_writes(); };
+  add_memory_counters(cp, c.slices, c.loader);
   cp.samples = [&k = c.compositor] { return k.samples; };
-  cp.bursts_requested = [&l = c.loader] { return l.requested_bursts(); };
 
   // ---- the chip and the interpolation module's sequencer
   const int ni = f.pdims[0], groups = c.slices.groups_per_beam();
@@ -175,61 +254,7 @@ std::unique_ptr<ChipProbes> make_chip_probes(const ChipParts<P, C>& c) {
   add_lanes<P>(s, c.samples, "samples", ni, w);
   add_lanes<P>(s, c.gradients, "gradients", ni, w);
   add_lanes<P>(s, c.shaded, "shaded", ni, w);
-  // ---- slice memories and the loader
-  const auto& banks = c.slices.banks();
-  for (int q = 0; q < P; ++q) {
-    const std::string n = banks.bank_name(unsigned(q));
-    s.add_increase(n + ".reads", bits_for(4), "voxel reads this cycle (the sequencer's four slices)",
-                   [&banks] { return banks.reads(); }, kActivity);
-    s.add_increase(n + ".writes", bits_for(SliceMemory::kWritePorts), "voxel writes this cycle (the loader)",
-                   [&banks, q] { return banks.writes(unsigned(q)); }, kMemory);
-  }
-  const auto& ld = c.loader;
-  const int slots = c.slices.slots();
-  // Entries are (section, slice) pairs in loading order (slice_memory.h).
-  const auto slots_used = [&ld] { return uint64_t(ld.entries_allocated() - std::min(ld.entries_allocated(), ld.entries_released())); };
-  s.add_level("loader.slots_used", bits_for(uint64_t(slots)), "slice slots holding a slice still needed", slots_used,
-              kPerPlane);
-  s.add_level("loader.slices_complete", bits_for(uint64_t(slots)), "of those, slices wholly on chip", [&ld] {
-    uint64_t n = 0;
-    for (int k = std::max(0, ld.entries_released()); k < ld.entries_allocated(); ++k) n += ld.complete(k);
-    return n;
-  }, kPerPlane);
-  s.add_level("loader.write_buffer", 16, "voxel writes waiting in the de-skew buffer",
-              [&ld] { return uint64_t(ld.write_buffer()); }, kMemory);
-  s.add_level("loader.request_queue", bits_for(2 * uint64_t(mem.mapper().bursts())), "bursts queued, not yet requested",
-              [&ld] { return uint64_t(ld.queued_bursts()); }, kMemory);
-  s.add_increase("loader.request", 1, "a burst request issued this cycle", [&ld] { return ld.requested_bursts(); },
-                 kMemory);
-  // ---- the voxel memory
-  add_fifo(s, mem.response_fifo(), "voxmem.responses", kMemory);
-  const unsigned per_tick = unsigned((mc.mem_ratio() + mc.pipe_ratio() - 1) / mc.pipe_ratio());
-  const unsigned cmd_bits = bits_for(per_tick);
-  for (unsigned m = 0; m < mem.modules(); ++m) {
-    const std::string n = "voxmem.m" + std::to_string(m);
-    const VoxelMemory::Counters& k = mem.counters(m);
-    add_fifo(s, mem.request_fifo(m), n + ".requests", kMemory);
-    s.add_level(n + ".queued", bits_for(mc.queue_depth), "requests in the controller's queue",
-                [&mem, m] { return uint64_t(mem.queued(m)); }, kMemory);
-    s.add_level(n + ".in_flight", bits_for(mc.return_depth), "READs issued, data not yet delivered",
-                [&mem, m] { return uint64_t(mem.in_flight(m)); }, kMemory);
-    s.add_level(n + ".refresh_due", 8, "REFRESHes owed",
-                [&mem, m] { return uint64_t(std::min(255u, mem.refresh_due(m))); }, kBank);
-    s.add_increase(n + ".busy", 1, "a request queued or in flight", [&k] { return k.busy; }, kActivity);
-    s.add_increase(n + ".act", cmd_bits, "ACTIVATE commands this pipeline cycle", [&k] { return k.activates; }, kBank);
-    s.add_increase(n + ".read", cmd_bits, "READ commands this pipeline cycle",
-                   [&k] { return k.row_hits + k.row_misses; }, kMemory);
-    s.add_increase(n + ".pre", cmd_bits, "PRECHARGE commands this pipeline cycle", [&k] { return k.precharges; },
-                   kBank);
-    s.add_increase(n + ".ref", cmd_bits, "REFRESH commands this pipeline cycle", [&k] { return k.refreshes; }, kBank);
-    for (unsigned b = 0; b < mc.banks; ++b) {
-      const std::string bn = n + ".bank" + std::to_string(b);
-      s.add_level(bn + ".open", 1, "a row is open (activated)",
-                  [&mem, m, b] { return uint64_t(mem.open_row(m, b) >= 0); }, kBank);
-      s.add_signed(bn + ".row", signed_bits_for(mc.rows_per_bank()), "the open row (-1: precharged)",
-                   [&mem, m, b] { return mem.open_row(m, b); }, kBank);
-    }
-  }
+  add_memory_signals(s, c.slices, c.loader, mem);
 
   // ---- units and buffers for timelines and per-plane series. A unit's plane is
   // that of the group it took or made in a busy cycle: the newest entry of the
@@ -266,10 +291,7 @@ std::unique_ptr<ChipProbes> make_chip_probes(const ChipParts<P, C>& c) {
   fifo_buffer(c.gradient.beam2(), "gradient.beam_fifo2");
   fifo_buffer(c.gradients, "link.gradients");
   fifo_buffer(c.shaded, "link.shaded");
-  buffer("slices.slots_used", uint64_t(slots), slots_used);
-  buffer("loader.write_buffer", 64, [&ld] { return uint64_t(ld.write_buffer()); });
-  fifo_buffer(mem.response_fifo(), "voxmem.responses");
-  for (unsigned m = 0; m < mem.modules(); ++m) fifo_buffer(mem.request_fifo(m), "voxmem.m" + std::to_string(m) + ".requests");
+  add_memory_buffers(cp, c.slices, c.loader, mem);
   return out;
 }
 
