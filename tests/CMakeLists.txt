@@ -46,3 +46,9 @@ add_dependencies(fps_command_test vpsim)
 vpsim_test(traces_test)
 target_link_libraries(traces_test PRIVATE vpsim_hwmodel vpsim_outputs nlohmann_json::nlohmann_json)
 add_dependencies(traces_test vpsim)
+
+# Random whole runs of `vpsim run --check` with every trace on (tools/random_runs,
+# docs/reliability.md): a fixed seed, so the same runs every time.
+add_test(NAME random_runs COMMAND ${PROJECT_SOURCE_DIR}/tools/random_runs --runs 20 --seed 1
+                                  --vpsim $<TARGET_FILE:vpsim>)
+set_tests_properties(random_runs PROPERTIES TIMEOUT 900)
