@@ -159,15 +159,19 @@ void add_memory_signals(sim::ProbeSet& s, const SliceMemory& slices, const Slice
   }
 }
 
-// Their buffers for timelines, after the pipelines' links.
+// A FIFO's fill, for timelines.
+template <class T>
+void add_fifo_buffer(ChipProbes& cp, const sim::Fifo<T>& f, const std::string& name) {
+  cp.buffers.push_back({name, f.capacity(), [&f] { return uint64_t(f.size()); }});
+}
+
+// The memory side's buffers for timelines, after the pipelines' links.
 void add_memory_buffers(ChipProbes& cp, const SliceMemory& slices, const SliceLoader& ld, const VoxelMemory& mem) {
   cp.buffers.push_back({"slices.slots_used", uint64_t(slices.slots()), slots_used(ld)});
   cp.buffers.push_back({"loader.write_buffer", 64, [&ld] { return uint64_t(ld.write_buffer()); }});
-  const auto fifo = [&cp](const auto& f, const std::string& name) {
-    cp.buffers.push_back({name, f.capacity(), [&f] { return uint64_t(f.size()); }});
-  };
-  fifo(mem.response_fifo(), "voxmem.responses");
-  for (unsigned m = 0; m < mem.modules(); ++m) fifo(mem.request_fifo(m), "voxmem.m" + std::to_string(m) + ".requests");
+  add_fifo_buffer(cp, mem.response_fifo(), "voxmem.responses");
+  for (unsigned m = 0; m < mem.modules(); ++m)
+    add_fifo_buffer(cp, mem.request_fifo(m), "voxmem.m" + std::to_string(m) + ".requests");
 }
 
 }  // namespace
@@ -277,20 +281,14 @@ std::unique_ptr<ChipProbes> make_chip_probes(const ChipParts<P, C>& c) {
       {"shading", &c.shader.activity, newest_plane(c.shaded), "no usable group on link.gradients", "link.shaded full"},
       {"compositing", &c.compositor.activity, shaded_plane, "no usable group on link.shaded", "never"},
   };
-  auto buffer = [&cp](const std::string& name, uint64_t capacity, std::function<uint64_t()> fill) {
-    cp.buffers.push_back({name, capacity, std::move(fill)});
-  };
-  auto fifo_buffer = [&buffer](const auto& fifo, const std::string& name) {
-    buffer(name, fifo.capacity(), [&fifo] { return uint64_t(fifo.size()); });
-  };
-  fifo_buffer(c.columns, "link.columns");
-  fifo_buffer(c.lerped, "link.lerped_i");
-  fifo_buffer(c.interp_jk.beam_fifo(), "interp.beam_fifo");
-  fifo_buffer(c.samples, "link.samples");
-  fifo_buffer(c.gradient.beam1(), "gradient.beam_fifo1");
-  fifo_buffer(c.gradient.beam2(), "gradient.beam_fifo2");
-  fifo_buffer(c.gradients, "link.gradients");
-  fifo_buffer(c.shaded, "link.shaded");
+  add_fifo_buffer(cp, c.columns, "link.columns");
+  add_fifo_buffer(cp, c.lerped, "link.lerped_i");
+  add_fifo_buffer(cp, c.interp_jk.beam_fifo(), "interp.beam_fifo");
+  add_fifo_buffer(cp, c.samples, "link.samples");
+  add_fifo_buffer(cp, c.gradient.beam1(), "gradient.beam_fifo1");
+  add_fifo_buffer(cp, c.gradient.beam2(), "gradient.beam_fifo2");
+  add_fifo_buffer(cp, c.gradients, "link.gradients");
+  add_fifo_buffer(cp, c.shaded, "link.shaded");
   add_memory_buffers(cp, c.slices, c.loader, mem);
   return out;
 }
