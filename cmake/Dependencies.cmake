@@ -1,4 +1,4 @@
-# Every dependency is a Debian package (see ../shared/reference/toolchain.md).
+# Every dependency is a Debian package (tools/setup installs them).
 find_package(glm CONFIG REQUIRED)
 find_package(OpenImageIO CONFIG REQUIRED)
 # Quirk A: OIIO's exported target lists /usr/include/opencv4, which does not

@@ -1,5 +1,5 @@
-// HwConfig: the parameters of the modelled chip. Values not firmly sourced in
-// ../shared/reference/volumepro.md are parameters with documented defaults.
+// HwConfig: the parameters of the modelled chip. Values not firmly sourced
+// (docs/sources.md) are parameters with documented defaults.
 #pragma once
 
 #include <cstdint>

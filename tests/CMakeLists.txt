@@ -52,3 +52,9 @@ add_dependencies(traces_test vpsim)
 add_test(NAME random_runs COMMAND ${PROJECT_SOURCE_DIR}/tools/random_runs --runs 20 --seed 1
                                   --vpsim $<TARGET_FILE:vpsim>)
 set_tests_properties(random_runs PROPERTIES TIMEOUT 900)
+
+# The product stands alone: nothing in the tree cites the developers' shared folder
+# (docs/sources.md holds what vpsim takes from the published record).
+add_test(NAME stands_alone
+         COMMAND sh -c "! grep -rIn --exclude-dir=.git --exclude-dir='build*' --exclude-dir=out -E '\\.\\./shared/(reference|seeds|peers|hooks)' ."
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

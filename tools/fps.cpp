@@ -454,7 +454,7 @@ std::string markdown_table(const std::vector<Row>& rows, const std::string& head
   bool any = false;
   for (const Row& r : rows)
     if (r.published) {
-      if (!any) out += "\nPublished figures (../shared/reference/volumepro.md):\n";
+      if (!any) out += "\nPublished figures (docs/sources.md):\n";
       any = true;
       out += "- " + md_cell(r.job->entry.name) + ": " + md_cell(r.published->source) + " [" + r.published->tag + "]\n";
     }

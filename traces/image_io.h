@@ -1,6 +1,7 @@
 // Images in and out, and image comparison. The only part of vpsim that sees
-// OpenImageIO (its bundled fmt must not meet ours; toolchain.md). Every
-// write is atomic (atomic_file.h).
+// OpenImageIO: its headers bring a bundled fmt built without exceptions, so a
+// file that also formats with fmt would abort on a bad format string instead of
+// throwing. Every write is atomic (atomic_file.h).
 #pragma once
 
 #include <string>

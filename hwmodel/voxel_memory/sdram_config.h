@@ -1,6 +1,6 @@
 // SdramConfig: every parameter of the voxel memory, with its default and where the
 // default comes from ([S] stated by a source, [R] recalled, [I] inferred, [?] unknown;
-// see docs/voxel_memory.md and ../shared/reference/volumepro.md). Timings are in
+// see docs/voxel_memory.md and docs/sources.md). Timings are in
 // memory-clock cycles, as in a datasheet; the model converts to pipeline cycles only
 // where a request or a response crosses the clock boundary.
 #pragma once
