@@ -275,7 +275,9 @@ TEST_F(Traces, TimelineParsesBackWithConsistentSpansAndCounters) {
   const Run r = simulate(o);
   const json j = json::parse(slurp(dir_ / "t.json"));
   ASSERT_TRUE(j["traceEvents"].is_array());
-  EXPECT_EQ(j["displayTimeUnit"], "ns");
+  // Microseconds, the format's own unit: no displayTimeUnit for viewers to read otherwise.
+  EXPECT_FALSE(j.contains("displayTimeUnit"));
+  EXPECT_EQ(j["metadata"]["time_origin"]["cycle"], 0);
   EXPECT_EQ(j["metadata"]["config"]["hardware"], (dir_ / "hw.toml").string());
   EXPECT_EQ(j["metadata"]["cycles"], r.result.cycles);
   std::map<std::pair<int, int>, std::string> threads;
@@ -284,6 +286,7 @@ TEST_F(Traces, TimelineParsesBackWithConsistentSpansAndCounters) {
   size_t counters = 0;
   for (const json& e : j["traceEvents"]) {
     const std::string ph = e.at("ph");
+    ASSERT_TRUE(e.contains("cat") && e["cat"].is_string() && !e["cat"].get<std::string>().empty()) << e;
     if (ph == "M" && e["name"] == "thread_name") threads[{e["pid"], e["tid"]}] = e["args"]["name"];
     if (ph == "C") {
       ++counters;
@@ -329,13 +332,15 @@ TEST_F(Traces, TimelineWindowClipsSpansAndDropsShortStalls) {
   size_t x = 0;
   std::set<double> samples;
   for (const json& e : j["traceEvents"]) {
+    ASSERT_TRUE(e.contains("cat")) << e;
     if (e["ph"] == "C") {
       samples.insert(e["ts"].get<double>());
-      EXPECT_GE(e["ts"].get<double>(), 300 / 125.0 - 1e-9);
+      EXPECT_GE(e["ts"].get<double>(), -1e-9);  // time 0 is the window's first cycle, as in the VCD
     }
     if (e["ph"] != "X") continue;
     ++x;
     const uint64_t b = e["args"]["cycle"], n = e["args"]["cycles"];
+    EXPECT_NEAR(e["ts"].get<double>(), double(b - 300) / 125.0, 1e-6) << e;
     EXPECT_GE(b, 300u);
     EXPECT_LE(b + n, 900u);
     if (e["name"] == "starved" || e["name"] == "blocked") {

@@ -22,12 +22,12 @@ void TimelineWriter::begin_event() {
   if (events_++) buf_ += ",\n";
 }
 
-void TimelineWriter::span(int pid, int tid, const std::string& name, uint64_t c0, uint64_t c1,
+void TimelineWriter::span(const char* cat, int pid, int tid, const std::string& name, uint64_t c0, uint64_t c1,
                           const std::string& args) {
   begin_event();
-  buf_ += "{\"ph\":\"X\",\"pid\":" + std::to_string(pid) + ",\"tid\":" + std::to_string(tid) + ",\"name\":" +
-          quoted(name) + ",\"ts\":";
-  append_us(buf_, double(c0) * us_per_cycle_);
+  buf_ += "{\"ph\":\"X\",\"cat\":\"" + std::string(cat) + "\",\"pid\":" + std::to_string(pid) +
+          ",\"tid\":" + std::to_string(tid) + ",\"name\":" + quoted(name) + ",\"ts\":";
+  append_us(buf_, ts_us(c0));
   buf_ += ",\"dur\":";
   append_us(buf_, double(c1 - c0) * us_per_cycle_);
   buf_ += ",\"args\":{\"cycle\":" + std::to_string(c0) + ",\"cycles\":" + std::to_string(c1 - c0) + args + "}}";
@@ -36,8 +36,9 @@ void TimelineWriter::span(int pid, int tid, const std::string& name, uint64_t c0
 
 void TimelineWriter::counter(const std::string& name, const char* key, double value, uint64_t c) {
   begin_event();
-  buf_ += "{\"ph\":\"C\",\"pid\":" + std::to_string(kCountersPid) + ",\"name\":" + quoted(name) + ",\"ts\":";
-  append_us(buf_, double(c) * us_per_cycle_);
+  buf_ += "{\"ph\":\"C\",\"cat\":\"counter\",\"pid\":" + std::to_string(kCountersPid) + ",\"name\":" +
+          quoted(name) + ",\"ts\":";
+  append_us(buf_, ts_us(c));
   buf_ += ",\"args\":{\"" + std::string(key) + "\":" + trace_number(value, 6) + "}}";
   stream_.write(buf_);
 }
@@ -61,10 +62,10 @@ void TimelineWriter::attach(const hw::ChipProbes& probes) {
   }
   fill_sum_.assign(probes.buffers.size(), 0);
 
-  stream_.write("{\"displayTimeUnit\":\"ns\",\"traceEvents\":[\n");
+  stream_.write("{\"traceEvents\":[\n");
   auto meta = [&](const char* what, int pid, int tid, const std::string& key, const std::string& value) {
     begin_event();
-    buf_ += "{\"ph\":\"M\",\"name\":\"" + std::string(what) + "\",\"pid\":" + std::to_string(pid) +
+    buf_ += "{\"ph\":\"M\",\"cat\":\"__metadata\",\"name\":\"" + std::string(what) + "\",\"pid\":" + std::to_string(pid) +
             (tid ? ",\"tid\":" + std::to_string(tid) : std::string()) + ",\"args\":{\"" + key + "\":" + value + "}}";
     stream_.write(buf_);
   };
@@ -132,7 +133,7 @@ void TimelineWriter::step(uint64_t now) {
   }
   const int section = probes_->section();
   if (section != section_) {
-    span(kUnitsPid, kSectionsTid, "section " + std::to_string(section_), section_start_, now, "");
+    span("section", kUnitsPid, kSectionsTid, "section " + std::to_string(section_), section_start_, now, "");
     section_ = section;
     section_start_ = now;
   }
@@ -148,7 +149,7 @@ void TimelineWriter::close_stall(Unit& u, uint64_t end) {
     dropped_cycles_ += end - u.state_start;
     return;
   }
-  span(kUnitsPid, u.tid_stalls, kStateName[u.state], u.state_start, end, "");  // causes: in the metadata
+  span("stall", kUnitsPid, u.tid_stalls, kStateName[u.state], u.state_start, end, "");  // causes: in the metadata
 }
 
 void TimelineWriter::close_plane(Unit& u) {
@@ -162,7 +163,7 @@ void TimelineWriter::close_plane(Unit& u) {
     name = "plane " + std::to_string(u.plane);
     args += ",\"plane\":" + std::to_string(u.plane) + ",\"slice\":" + std::to_string(probes_->slice_of(u.plane));
   }
-  span(kUnitsPid, u.tid_planes, name, u.plane_start, u.last_busy + 1, args);
+  span("plane", kUnitsPid, u.tid_planes, name, u.plane_start, u.last_busy + 1, args);
   u.plane = -1;
 }
 
@@ -182,8 +183,9 @@ void TimelineWriter::emit_counters(uint64_t end) {
   const uint64_t hits = t[1] - mem_at_[1], reads = hits + t[2] - mem_at_[2];
   if (reads) counter("voxmem row hits", "fraction", double(hits) / double(reads), c);
   begin_event();
-  buf_ += "{\"ph\":\"C\",\"pid\":" + std::to_string(kCountersPid) + ",\"name\":\"voxmem commands\",\"ts\":";
-  append_us(buf_, double(c) * us_per_cycle_);
+  buf_ += "{\"ph\":\"C\",\"cat\":\"counter\",\"pid\":" + std::to_string(kCountersPid) +
+          ",\"name\":\"voxmem commands\",\"ts\":";
+  append_us(buf_, ts_us(c));
   buf_ += ",\"args\":{\"activate\":" + std::to_string(t[3] - mem_at_[3]) + ",\"read\":" + std::to_string(reads) +
           ",\"precharge\":" + std::to_string(t[4] - mem_at_[4]) + ",\"refresh\":" + std::to_string(t[5] - mem_at_[5]) +
           "}}";
@@ -203,7 +205,7 @@ void TimelineWriter::close_all(uint64_t end) {
     close_stall(u, end);
     close_plane(u);
   }
-  if (section_ >= 0) span(kUnitsPid, kSectionsTid, "section " + std::to_string(section_), section_start_, end, "");
+  if (section_ >= 0) span("section", kUnitsPid, kSectionsTid, "section " + std::to_string(section_), section_start_, end, "");
   emit_counters(end);
 }
 
@@ -212,6 +214,9 @@ void TimelineWriter::finish(uint64_t cycles) {
   nlohmann::json meta = options_.metadata_json.empty() ? nlohmann::json::object()
                                                        : nlohmann::json::parse(options_.metadata_json);
   meta["window"] = {{"begin_cycle", options_.begin}, {"end_cycle", std::min(cycles, options_.end)}};
+  meta["time_origin"] = {{"cycle", options_.begin},
+                         {"note", "ts and dur are µs at the modelled clock; ts 0 is the window's first cycle, as "
+                                  "time 0 of the VCD; args.cycle is the absolute cycle"}};
   meta["cycles"] = cycles;
   meta["clock_mhz"] = probes_->clock_mhz;
   meta["counter_period_cycles"] = period_;

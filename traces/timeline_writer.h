@@ -11,8 +11,10 @@
 // mean fill of every buffer, the voxel memory's bandwidth, row-hit fraction
 // and commands, and each unit's busy fraction.
 //
-// Times are µs at the modelled clock; every span also carries its exact
-// `cycle` and `cycles`. Events are streamed as the run goes; spans shorter
+// Times (`ts`, `dur`) are µs at the modelled clock, the format's own unit, with
+// no `displayTimeUnit`; ts 0 is the window's first cycle, as time 0 of the VCD.
+// Every span also carries its exact absolute `cycle` and `cycles`; every event
+// a `cat` (plane, stall, section, counter, __metadata). Events are streamed as the run goes; spans shorter
 // than `min_stall` cycles are dropped (counted in the metadata) to bound size.
 #pragma once
 
@@ -68,7 +70,10 @@ class TimelineWriter {
   void close_plane(Unit& u);
   void emit_counters(uint64_t end);
   void begin_event();
-  void span(int pid, int tid, const std::string& name, uint64_t c0, uint64_t c1, const std::string& args);
+  void span(const char* cat, int pid, int tid, const std::string& name, uint64_t c0, uint64_t c1,
+            const std::string& args);
+  // Event time: µs since the window's first cycle (the VCD's time 0).
+  double ts_us(uint64_t cycle) const { return double(cycle - options_.begin) * us_per_cycle_; }
   void counter(const std::string& name, const char* key, double value, uint64_t c);
   void memory_totals(uint64_t (&t)[6]) const;
 
