@@ -53,6 +53,10 @@ add_test(NAME random_runs COMMAND ${PROJECT_SOURCE_DIR}/tools/random_runs --runs
                                   --vpsim $<TARGET_FILE:vpsim>)
 set_tests_properties(random_runs PROPERTIES TIMEOUT 900)
 
+# The mutation list of tools/mutate still matches the sources (each mutation's
+# text found exactly once); the mutation run itself is docs/reliability.md's.
+add_test(NAME mutation_list COMMAND ${PROJECT_SOURCE_DIR}/tools/mutate --check)
+
 # The product stands alone: nothing in the tree cites the developers' shared folder
 # (docs/sources.md holds what vpsim takes from the published record).
 add_test(NAME stands_alone
