@@ -62,3 +62,12 @@ add_test(NAME mutation_list COMMAND ${PROJECT_SOURCE_DIR}/tools/mutate --check)
 add_test(NAME stands_alone
          COMMAND sh -c "! grep -rIn --exclude-dir=.git --exclude-dir='build*' --exclude-dir=out -E '\\.\\./shared/(reference|seeds|peers|hooks)' ."
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+
+# Every figure README.md and docs/ quote from the model is what the model gives now
+# (tools/figures, docs/figures.toml). Cycles do not depend on the build, so the
+# sanitizer build, where the 256³ runs are slow, leaves it out.
+if(NOT VPSIM_SANITIZE)
+  add_test(NAME figures COMMAND ${PROJECT_SOURCE_DIR}/tools/figures --check --skip-heavy --jobs 2
+                                --vpsim $<TARGET_FILE:vpsim>)
+  set_tests_properties(figures PROPERTIES TIMEOUT 900)
+endif()
