@@ -1,13 +1,7 @@
 # Every dependency is a Debian package (tools/setup installs them).
 find_package(glm CONFIG REQUIRED)
 find_package(OpenImageIO CONFIG REQUIRED)
-# Quirk A: OIIO's exported target lists /usr/include/opencv4, which does not
-# exist without libopencv-dev and breaks the generate step.
-get_target_property(_oiio_inc OpenImageIO::OpenImageIO INTERFACE_INCLUDE_DIRECTORIES)
-if(_oiio_inc)
-  list(FILTER _oiio_inc EXCLUDE REGEX "opencv4")
-  set_target_properties(OpenImageIO::OpenImageIO PROPERTIES INTERFACE_INCLUDE_DIRECTORIES "${_oiio_inc}")
-endif()
+include(${CMAKE_CURRENT_LIST_DIR}/OiioQuirk.cmake)
 find_package(GTest REQUIRED)
 find_package(benchmark REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)

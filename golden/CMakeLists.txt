@@ -7,14 +7,14 @@ add_library(vpsim_volume STATIC
   volume_raw.cpp     # headerless raw (name convention or explicit layout)
   builtin.cpp        # built-in signals
 )
-target_include_directories(vpsim_volume PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(vpsim_volume PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:include/vpsim>)
 target_link_libraries(vpsim_volume PRIVATE vpsim_nifti vpsim_teem ZLIB::ZLIB)
 
 add_library(vpsim_scene STATIC
   scene.cpp          # TOML scene: parse, validate, overrides, resolved output
   toml_text.cpp      # what toml++ may see (a check before every parse)
 )
-target_include_directories(vpsim_scene PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(vpsim_scene PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:include/vpsim>)
 target_link_libraries(vpsim_scene PUBLIC tomlplusplus::tomlplusplus)
 
 add_library(vpsim_golden STATIC
@@ -24,5 +24,5 @@ add_library(vpsim_golden STATIC
   warp.cpp           # base plane -> final image
   ray_template.cpp   # 3D Bresenham ray templates
 )
-target_include_directories(vpsim_golden PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(vpsim_golden PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:include/vpsim>)
 target_link_libraries(vpsim_golden PUBLIC vpsim_volume vpsim_scene PRIVATE glm::glm TBB::tbb)

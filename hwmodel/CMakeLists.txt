@@ -10,7 +10,9 @@ add_library(vpsim_hwmodel STATIC
   chip.cpp                        # the chip: units, FIFOs, the clock loop, stats
   chip_probes.cpp                 # what traces see: signals, units, buffers (built only when traced)
   hw_config.cpp                   # HwConfig from TOML presets and overrides, and back
+  preset_dir.cpp                  # where the presets are: installed, build tree, or $VPSIM_PRESET_DIR
 )
-target_include_directories(vpsim_hwmodel PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(vpsim_hwmodel PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:include/vpsim>)
 target_link_libraries(vpsim_hwmodel PUBLIC vpsim_sim vpsim_golden PRIVATE tomlplusplus::tomlplusplus)
-target_compile_definitions(vpsim_hwmodel PRIVATE VPSIM_PRESET_DIR="${CMAKE_CURRENT_SOURCE_DIR}/presets")
+set_source_files_properties(preset_dir.cpp PROPERTIES
+                            COMPILE_DEFINITIONS VPSIM_SOURCE_PRESET_DIR="${CMAKE_CURRENT_SOURCE_DIR}/presets")

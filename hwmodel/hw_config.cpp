@@ -14,6 +14,7 @@
 #include "golden/toml_text.h"
 #include "hwmodel/config_error.h"
 #include "hwmodel/hw_config.h"
+#include "hwmodel/preset_dir.h"
 
 namespace vpsim::hw {
 namespace {
@@ -218,7 +219,7 @@ HwConfig parse_hw_config(const std::string& text, const std::string& origin,
 HwConfig load_hw_config(const std::string& preset_or_file, const std::vector<std::string>& overrides) {
   std::string path = preset_or_file;
   if (path.find('/') == std::string::npos && path.find(".toml") == std::string::npos)
-    path = std::string(VPSIM_PRESET_DIR) + "/" + path + ".toml";
+    path = preset_dir() + "/" + path + ".toml";
   if (const std::string kind = special_file_kind(path); !kind.empty())
     throw ConfigError("--hw", path + " is " + kind + ", not a regular file");
   std::ifstream in(path);

@@ -5,4 +5,4 @@ add_library(vpsim_sim STATIC
   registry.cpp   # Registry: components for dumps, their counters into Stats
   watchdog.cpp   # Watchdog: no-progress detection with the registry's dump
 )
-target_include_directories(vpsim_sim PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(vpsim_sim PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:include/vpsim>)

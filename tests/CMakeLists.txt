@@ -70,4 +70,8 @@ if(NOT VPSIM_SANITIZE)
   add_test(NAME figures COMMAND ${PROJECT_SOURCE_DIR}/tools/figures --check --skip-heavy --jobs 2
                                 --vpsim $<TARGET_FILE:vpsim>)
   set_tests_properties(figures PROPERTIES TIMEOUT 900)
+  # cmake --install into a scratch prefix, moved; presets found relative to the
+  # executable; find_package(vpsim) from a consumer project (tests/install/).
+  add_test(NAME install COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/check_install ${PROJECT_BINARY_DIR})
+  set_tests_properties(install PROPERTIES TIMEOUT 600)
 endif()

@@ -1,8 +1,6 @@
 # tools/: the vpsim command and scripts.
 add_executable(vpsim vpsim.cpp fps.cpp)
 target_link_libraries(vpsim PRIVATE vpsim_golden vpsim_hwmodel vpsim_outputs CLI11::CLI11)
-target_compile_definitions(vpsim PRIVATE VPSIM_PRESET_DIR="${PROJECT_SOURCE_DIR}/hwmodel/presets"
-                                         VPSIM_FPS_SET_DIR="${PROJECT_SOURCE_DIR}/hwmodel/presets/fps")
 
 add_executable(golden_bench bench/golden_bench.cpp)
 target_link_libraries(golden_bench PRIVATE vpsim_golden benchmark::benchmark)

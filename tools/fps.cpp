@@ -29,6 +29,7 @@
 #include "golden/volume.h"
 #include "hwmodel/chip.h"
 #include "hwmodel/hw_config.h"
+#include "hwmodel/preset_dir.h"
 #include "traces/atomic_file.h"
 #include "traces/run_summary.h"
 
@@ -136,7 +137,7 @@ bool valid_name(const std::string& s) {
 
 std::string set_path_of(const std::string& set) {
   if (set.find('/') == std::string::npos && set.find(".toml") == std::string::npos)
-    return std::string(VPSIM_FPS_SET_DIR) + "/" + set + ".toml";
+    return hw::preset_dir() + "/fps/" + set + ".toml";
   return set;
 }
 
@@ -547,7 +548,7 @@ int run_fps(const FpsArgs& args, const std::string& command) {
       x.name = fs::path(p).stem().string();
       x.hw = p;
       const bool file = p.find('/') != std::string::npos || p.find(".toml") != std::string::npos;
-      if (!file && !fs::exists(std::string(VPSIM_PRESET_DIR) + "/" + p + ".toml")) {
+      if (!file && !fs::exists(hw::preset_dir() + "/" + p + ".toml")) {
         std::string names;
         for (const Entry& y : set.entries) names += (names.empty() ? "" : ", ") + y.name;
         fail_input("--preset " + p + ": neither an entry of " + set.path + " (" + names +
@@ -582,7 +583,7 @@ int run_fps(const FpsArgs& args, const std::string& command) {
       std::vector<std::string> hw_overrides = args.hw_params;
       hw_overrides.insert(hw_overrides.end(), e.hw_overrides.begin(), e.hw_overrides.end());
       const bool file = e.hw.find('/') != std::string::npos || e.hw.find(".toml") != std::string::npos;
-      const std::string hw_path = file ? e.hw : std::string(VPSIM_PRESET_DIR) + "/" + e.hw + ".toml";
+      const std::string hw_path = file ? e.hw : hw::preset_dir() + "/" + e.hw + ".toml";
       if (!fs::is_regular_file(hw_path, ec))
         fail_input("hw: cannot read " + hw_path + " (a preset of hwmodel/presets/ or a TOML file)");
       j.config = hw::load_hw_config(e.hw, hw_overrides);

@@ -9,6 +9,6 @@ add_library(vpsim_outputs STATIC
   slice_csv.cpp      # per-plane time series
   trace_set.cpp      # the traces a run switches on: options, the chip observer
 )
-target_include_directories(vpsim_outputs PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(vpsim_outputs PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:include/vpsim>)
 target_compile_definitions(vpsim_outputs PRIVATE VPSIM_VERSION="${PROJECT_VERSION}")
 target_link_libraries(vpsim_outputs PUBLIC vpsim_golden vpsim_hwmodel PRIVATE OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json)
