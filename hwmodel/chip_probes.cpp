@@ -4,16 +4,9 @@
 #include <algorithm>
 
 #include "hwmodel/chip_parts.h"
+#include "hwmodel/cycle_bound.h"
 
 namespace vpsim::hw {
-
-uint64_t estimated_cycles(const HwConfig& config, const FrameSetup& frame) {
-  const uint64_t p = uint64_t(config.pipelines);
-  const uint64_t ni = uint64_t(frame.pdims[0]), nj = uint64_t(frame.pdims[1]);
-  const uint64_t g = (ni + 2 + p - 1) / p;
-  return uint64_t(frame.planes) * ((nj + 2) * g + nj + g) +
-         uint64_t(frame.base_width) * uint64_t(frame.base_height) / p + 4 * ni * nj / 8;
-}
 
 namespace {
 
@@ -193,7 +186,7 @@ std::unique_ptr<ChipProbes> make_chip_probes(const ChipParts<P, C>& c) {
   cp.sections = c.sections;
   cp.section = [&q = c.sequencer] { return q.section(); };
   cp.planes_issued = [&q = c.sequencer] { return q.planes_read(); };
-  cp.estimated_cycles = estimated_cycles(c.config, f);
+  cp.estimated_cycles = cycle_bound(c.config, f);
   add_memory_counters(cp, c.slices, c.loader);
   cp.samples = [&k = c.compositor] { return k.samples; };
 

@@ -57,7 +57,7 @@ struct ChipProbes {
   int supersampling = 1;
   // Counters over the whole run (totals so far) for per-plane series.
   std::function<uint64_t()> slice_reads, slice_writes, samples, bursts_requested;
-  uint64_t estimated_cycles = 0;  // docs/hwmodel.md's formula (ideal memory: a lower bound)
+  uint64_t estimated_cycles = 0;  // cycle_bound(): ideal memory, no sectioning (a lower bound)
 };
 
 class ChipObserver {
@@ -67,8 +67,5 @@ class ChipObserver {
   virtual void cycle(uint64_t now) = 0;                // after every unit ran in cycle `now`
   virtual void finish(uint64_t cycles) = 0;            // after the last cycle
 };
-
-// The frame's cycles by docs/hwmodel.md's formula (ideal memory).
-uint64_t estimated_cycles(const HwConfig& config, const FrameSetup& frame);
 
 }  // namespace vpsim::hw
