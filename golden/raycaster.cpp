@@ -125,6 +125,61 @@ class Sampler {
   bool needs_gradient_ = false;
 };
 
+// The intermediate values of a sample step, for the tracer; render_band's
+// observer only counts the samples that reach compositing, so the compiler
+// drops the other calls.
+struct BandObserver {
+  uint64_t& composited;
+  void reached() { ++composited; }
+  void value(float) {}
+  void visibility(float) {}
+  void classified(const Rgba&) {}
+  void gradient(const Vec3f&) {}
+  void shaded(const Rgba&) {}
+};
+
+// One sample of ray r at (u, v) of plane g, in the order docs/numerics.md
+// gives: value, visibility, then compositing (MIP family) or classify,
+// gradient, modulate and shade, weight and composite. `value_of` and
+// `gradient_of` compute the sample's value and gradient, only when needed;
+// `gradient` is s.needs_gradient(), hoisted by the caller.
+// The one definition of the per-sample work: render_band and the tracer both
+// call it.
+template <typename ValueOf, typename GradientOf, typename Observer>
+inline SampleFate sample_step(const Sampler& s, const ops::Blend& blend, const PlaneGeometry& g, int u, int v,
+                              int64_t pj, bool gradient, ops::RayState& r, ValueOf value_of,
+                              GradientOf gradient_of, Observer& observe) {
+  const FrameSetup& f = s.frame();
+  if (r.done) return SampleFate::RayDone;
+  const float value = value_of();
+  observe.value(value);
+  const float previous = r.previous;
+  const bool had_previous = r.has_previous;
+  r.previous = value;
+  r.has_previous = true;
+  const float w = ops::visibility(f, g.pos_i(u), pj, g.pos_k);
+  observe.visibility(w);
+  if (w == 0.0f) return SampleFate::Invisible;
+  observe.reached();
+  if (!ops::alpha_mode(f.mode)) {
+    ops::accumulate_value(f, r, value);
+    return SampleFate::Accumulated;
+  }
+  if (f.order == ClassifyOrder::Preintegrated && !had_previous) return SampleFate::NoSegment;
+  const Rgba c = s.classify(g, u, v, value, previous);
+  observe.classified(c);
+  if (ops::transparent_black(c)) return SampleFate::Transparent;
+  Vec3f grad;
+  if (gradient) {
+    grad = gradient_of();
+    observe.gradient(grad);
+  }
+  const Rgba shaded = ops::modulate_and_shade(f, c, grad);
+  observe.shaded(shaded);
+  ops::composite(blend, r, shaded, w);
+  return SampleFate::Composited;
+}
+
 // Renders base-plane rows [v0, v1) into `out`.
 struct BandStats {
   uint64_t samples = 0, composited = 0, rays = 0;
@@ -168,31 +223,16 @@ BandStats render_band(const Sampler& s, int v0, int v1, Image& out) {
       ops::RayState* line = rays.data() + size_t(v - v0) * size_t(width);
       uint8_t* seen = touched.data() + size_t(v - v0) * size_t(width);
       for (int u = us; u <= ue; ++u) {
-        ops::RayState& r = line[u];
         seen[u] = 1;
         ++st.samples;
-        if (r.done) continue;
-        const float value = ring_needed ? row[u] : s.value(g, u, v);
-        const float previous = r.previous;
-        const bool had_previous = r.has_previous;
-        r.previous = value;
-        r.has_previous = true;
-        const float w = ops::visibility(f, g.pos_i(u), pj, g.pos_k);
-        if (w == 0.0f) continue;
-        ++st.composited;
-        if (!ops::alpha_mode(f.mode)) {
-          ops::accumulate_value(f, r, value);
-          continue;
-        }
-        if (f.order == ClassifyOrder::Preintegrated && !had_previous) continue;  // no segment yet
-        const Rgba c = s.classify(g, u, v, value, previous);
-        if (ops::transparent_black(c)) continue;
-        Vec3f grad;
-        if (gradient) {
-          grad = ring_needed ? s.gradient(g, u, v, row[u - 1], row[u + 1], below[u], above[u])
-                             : s.gradient(g, u, v, 0, 0, 0, 0);
-        }
-        ops::composite(blend, r, ops::modulate_and_shade(f, c, grad), w);
+        BandObserver counter{st.composited};
+        sample_step(
+            s, blend, g, u, v, pj, gradient, line[u], [&] { return ring_needed ? row[u] : s.value(g, u, v); },
+            [&] {
+              return ring_needed ? s.gradient(g, u, v, row[u - 1], row[u + 1], below[u], above[u])
+                                 : s.gradient(g, u, v, 0, 0, 0, 0);
+            },
+            counter);
       }
     }
   }
@@ -249,6 +289,40 @@ SampleProber::SampleProber(const FrameSetup& frame, const Volume& volume)
     : impl_(std::make_unique<Impl>(frame, volume)) {}
 SampleProber::~SampleProber() = default;
 
+namespace {
+
+// A gradient of the permuted frame (+k along t) in object axes.
+std::array<double, 3> object_axes(const FrameSetup& f, const Vec3f& g) {
+  std::array<double, 3> out{};
+  out[size_t(f.perm[0])] = g.x;
+  out[size_t(f.perm[1])] = g.y;
+  out[size_t(f.perm[2])] = f.flip_k ? -g.z : g.z;
+  return out;
+}
+
+// The sample-grid gradient from the four neighbouring rays' samples, as
+// render_band's ring holds them.
+Vec3f neighbour_gradient(const Sampler& s, const PlaneGeometry& g, int u, int v) {
+  return s.gradient(g, u, v, s.value(g, u - 1, v), s.value(g, u + 1, v), s.value(g, u, v - 1), s.value(g, u, v + 1));
+}
+
+// Records a step's intermediate values into a trace entry.
+struct TraceObserver {
+  SampleTrace& t;
+  const FrameSetup& f;
+  void reached() {}
+  void value(float x) { t.value = x; }
+  void visibility(float w) { t.visibility = w; }
+  void classified(const Rgba& c) { t.classified = c; }
+  void gradient(const Vec3f& g) {
+    t.gradient_used = true;
+    t.gradient_object = object_axes(f, g);
+  }
+  void shaded(const Rgba& c) { t.shaded = c; }
+};
+
+}  // namespace
+
 SampleProbe SampleProber::operator()(int u, int v, int plane) const {
   const FrameSetup& frame = impl_->frame;
   const Sampler& s = impl_->sampler;
@@ -258,13 +332,34 @@ SampleProbe SampleProber::operator()(int u, int v, int plane) const {
   probe.inside = u >= g.u_lo && u <= g.u_hi && v >= g.v_lo && v <= g.v_hi;
   if (!probe.inside) return probe;  // no sample there (and its neighbours are beyond the margin)
   probe.value = s.value(g, u, v);
-  const Vec3f grad = s.gradient(g, u, v, s.value(g, u - 1, v), s.value(g, u + 1, v), s.value(g, u, v - 1),
-                                s.value(g, u, v + 1));
-  // Back from the permuted frame (+k along t) to object axes.
-  probe.gradient_object[frame.perm[0]] = grad.x;
-  probe.gradient_object[frame.perm[1]] = grad.y;
-  probe.gradient_object[frame.perm[2]] = frame.flip_k ? -grad.z : grad.z;
+  probe.gradient_object = object_axes(frame, neighbour_gradient(s, g, u, v));
   return probe;
+}
+
+std::vector<SampleTrace> SampleProber::trace_ray(int u, int v) const {
+  const FrameSetup& f = impl_->frame;
+  const Sampler& s = impl_->sampler;
+  VPSIM_CHECK(u >= 0 && u < f.base_width && v >= 0 && v < f.base_height);
+  const ops::Blend blend = ops::blend_of(f);
+  const bool reverse = f.mode == CompositeMode::BackToFront;
+  std::vector<SampleTrace> trace;
+  ops::RayState r;
+  for (int n = 0; n < f.planes; ++n) {
+    const int p = reverse ? f.planes - 1 - n : n;
+    const PlaneGeometry g = plane_geometry(f, p);
+    if (u < g.u_lo || u > g.u_hi || v < g.v_lo || v > g.v_hi) continue;
+    SampleTrace& t = trace.emplace_back();
+    t.plane = p;
+    t.position = {g.pos_i(u), g.pos_j(v), g.pos_k};
+    t.object = f.object_position(t.position[0], t.position[1], t.position[2]);
+    TraceObserver observe{t, f};
+    t.fate = sample_step(
+        s, blend, g, u, v, g.pos_j(v), s.needs_gradient(), r, [&] { return s.value(g, u, v); },
+        [&] { return neighbour_gradient(s, g, u, v); }, observe);
+    if (!t.gradient_used) t.gradient_object = object_axes(f, neighbour_gradient(s, g, u, v));
+    t.after = r;
+  }
+  return trace;
 }
 
 SampleProbe probe_sample(const FrameSetup& frame, const Volume& volume, int u, int v, int plane) {

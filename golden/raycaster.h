@@ -6,8 +6,11 @@
 #include <cstdint>
 #include <memory>
 
+#include <vector>
+
 #include "frame.h"
 #include "image.h"
+#include "sample_ops.h"
 #include "volume.h"
 
 namespace vpsim {
@@ -37,12 +40,45 @@ struct SampleProbe {
 };
 SampleProbe probe_sample(const FrameSetup& frame, const Volume& volume, int u, int v, int plane);
 
+// What became of a sample on its ray, in the order the golden decides it:
+// the fates after Invisible are the samples that reached compositing
+// (GoldenStats::composited counts them).
+enum class SampleFate {
+  RayDone,       // the ray had terminated (early termination, LMIP's maximum found)
+  Invisible,     // cropped or clipped away (visibility 0)
+  Accumulated,   // MIP / MinIP / LMIP: its value went into the ray's extreme
+  NoSegment,     // preintegration: the ray's first sample, no segment yet
+  Transparent,   // classified fully transparent black: skipped, changes no bit
+  Composited,    // modulated, shaded, weighted and composited into the ray
+};
+
+// One sample of a traced ray, with the intermediate values the golden
+// computed for it (the fields past its fate keep their defaults, except the
+// gradient, which the tracer computes for every sample with the golden's
+// own function, for tests).
+struct SampleTrace {
+  int plane = 0;
+  std::array<int64_t, 3> position{0, 0, 0};  // fixed point, permuted axes (pos_i, pos_j, pos_k)
+  std::array<double, 3> object{0, 0, 0};     // object voxel coordinates (x, y, z)
+  SampleFate fate = SampleFate::RayDone;
+  float value = 0;
+  float visibility = 0;                            // crop/clip weight
+  bool gradient_used = false;                      // the step computed it (shading or modulation)
+  std::array<double, 3> gradient_object{0, 0, 0};  // value units per mm, object axes
+  arith::Rgba classified, shaded;                  // associated; shaded before the visibility weight
+  ops::RayState after;                             // the ray's state after this sample
+};
+
 // The same, for many probes of one frame: prepares the volume once.
 class SampleProber {
  public:
   SampleProber(const FrameSetup& frame, const Volume& volume);
   ~SampleProber();
   SampleProbe operator()(int u, int v, int plane) const;
+  // Every sample of base-plane ray (u, v) in compositing order, through the
+  // same per-sample step as render_golden: ops::finish_ray of the last
+  // sample's state is render_golden's pixel (u, v), bit for bit.
+  std::vector<SampleTrace> trace_ray(int u, int v) const;
 
  private:
   struct Impl;

@@ -115,33 +115,6 @@ double clip_weight(const std::vector<ClipPlane>& clips, const V3& mm) {
   return w;
 }
 
-struct Light3 {
-  V3 dir, color;
-};
-
-// Phong on an associated colour (rgb, a): n = -g/|g|, only lights with
-// n·L > 0 contribute; nothing but ambient where |g|² < 1e-12.
-void phong(double rgb[3], double a, const V3& g, const std::vector<Light3>& lights, const V3& to_viewer,
-           const Scene::ShadingSection& sh) {
-  double D[3] = {0, 0, 0}, S[3] = {0, 0, 0};
-  const double g2 = dot(g, g);
-  if (g2 >= 1e-12) {
-    const V3 n = mul(g, -1 / std::sqrt(g2));
-    const V3 r = sub(mul(n, 2 * dot(n, to_viewer)), to_viewer);
-    for (const Light3& l : lights) {
-      const double nl = dot(n, l.dir);
-      if (!(nl > 0)) continue;  // a light behind the surface adds neither term
-      const double rl = dot(r, l.dir);
-      const double spec = rl > 0 ? std::pow(rl, sh.exponent) : 0;
-      for (int k = 0; k < 3; ++k) {
-        D[k] += nl * l.color[k];
-        S[k] += spec * l.color[k];
-      }
-    }
-  }
-  for (int k = 0; k < 3; ++k) rgb[k] = rgb[k] * (sh.ambient + sh.diffuse * D[k]) + a * sh.specular * S[k];
-}
-
 }  // namespace
 
 double field(const Volume& v, const std::array<double, 3>& p) {
@@ -193,8 +166,86 @@ std::vector<TfPoint> sorted_tf(const std::vector<TfPoint>& points) {
 }
 }  // namespace
 
-std::array<double, 4> transfer(const std::vector<TfPoint>& points, double x) {
-  return transfer_sorted(sorted_tf(points), x);
+Rgba transfer(const std::vector<TfPoint>& points, double x) { return transfer_sorted(sorted_tf(points), x); }
+
+namespace {
+Rgba classify_sorted(const std::vector<TfPoint>& sorted, double x, double exponent) {
+  const Rgba c = transfer_sorted(sorted, x);
+  const double a = 1 - std::pow(1 - c[3], exponent);
+  return {a * c[0], a * c[1], a * c[2], a};
+}
+
+unsigned crop_mask_of(const Scene& scene) {
+  return scene.crop.preset == CropPreset::None ? scene.crop.mask : crop_preset_mask(scene.crop.preset);
+}
+
+// Crop and clip at voxel position p: 0 drops, else the clip weight.
+double visibility_of(const Scene& scene, unsigned crop_mask, const Volume& volume, const V3& p) {
+  if (!crop_keeps(scene.crop, crop_mask, p)) return 0;
+  V3 mm;
+  for (int a = 0; a < 3; ++a) mm[a] = (p[a] - (volume.dims[a] - 1) / 2.0) * volume.spacing[a];
+  return clip_weight(scene.clip, mm);
+}
+}  // namespace
+
+Rgba classify(const std::vector<TfPoint>& points, double x, double exponent) {
+  return classify_sorted(sorted_tf(points), x, exponent);
+}
+
+double visibility(const Scene& scene, const Volume& volume, const std::array<double, 3>& p) {
+  return visibility_of(scene, crop_mask_of(scene), volume, p);
+}
+
+Lighting::Lighting(const Scene& scene) : shading_(scene.shading) {
+  const ViewBasis basis = view_basis(scene.view);
+  const V3 right = unit(basis.right), up = unit(basis.up), fwd = unit(basis.forward);
+  to_viewer_ = mul(fwd, -1);
+  for (const Light& l : scene.shading.lights) {
+    const V3 d = unit(add(add(mul(right, l.direction[0]), mul(up, l.direction[1])), mul(to_viewer_, l.direction[2])));
+    lights_.push_back({d, {l.color[0], l.color[1], l.color[2]}});
+  }
+}
+
+std::vector<std::array<double, 3>> Lighting::light_directions() const {
+  std::vector<V3> out;
+  for (const Light3& l : lights_) out.push_back(l.dir);
+  return out;
+}
+
+// n = -g/|g|, only lights with n·L > 0 contribute; nothing but ambient where
+// |g|² < 1e-12.
+Rgba Lighting::shade(const Rgba& c, const std::array<double, 3>& g) const {
+  double D[3] = {0, 0, 0}, S[3] = {0, 0, 0};
+  const double g2 = dot(g, g);
+  if (g2 >= 1e-12) {
+    const V3 n = mul(g, -1 / std::sqrt(g2));
+    const V3 r = sub(mul(n, 2 * dot(n, to_viewer_)), to_viewer_);
+    for (const Light3& l : lights_) {
+      const double nl = dot(n, l.dir);
+      if (!(nl > 0)) continue;  // a light behind the surface adds neither term
+      const double rl = dot(r, l.dir);
+      const double spec = rl > 0 ? std::pow(rl, shading_.exponent) : 0;
+      for (int k = 0; k < 3; ++k) {
+        D[k] += nl * l.color[k];
+        S[k] += spec * l.color[k];
+      }
+    }
+  }
+  Rgba out;
+  for (int k = 0; k < 3; ++k)
+    out[k] = c[k] * (shading_.ambient + shading_.diffuse * D[k]) + c[3] * shading_.specular * S[k];
+  out[3] = c[3];
+  return out;
+}
+
+Rgba front_to_back(const Rgba& acc, const Rgba& s) {
+  const double t = 1 - acc[3];
+  return {acc[0] + t * s[0], acc[1] + t * s[1], acc[2] + t * s[2], acc[3] + t * s[3]};
+}
+
+Rgba back_to_front(const Rgba& acc, const Rgba& s) {
+  const double t = 1 - s[3];
+  return {s[0] + t * acc[0], s[1] + t * acc[1], s[2] + t * acc[2], s[3] + t * acc[3]};
 }
 
 Image render(const Scene& scene, const Volume& volume, const Options& options) {
@@ -207,7 +258,6 @@ Image render(const Scene& scene, const Volume& volume, const Options& options) {
 
   const Scene::ViewSection& view = scene.view;
   const Camera cam = make_camera(view, volume);
-  const ViewBasis basis = view_basis(view);
   const double min_spacing = std::min({volume.spacing[0], volume.spacing[1], volume.spacing[2]});
   const double max_step = options.step_fraction * min_spacing;
   const double delta0 = cls.reference_spacing > 0 ? cls.reference_spacing : min_spacing;
@@ -217,16 +267,9 @@ Image render(const Scene& scene, const Volume& volume, const Options& options) {
 
   const std::vector<TfPoint> tf = sorted_tf(cls.points);  // evaluated exactly per sample
 
-  // Lights and viewer in object physical space.
-  const V3 right = unit(basis.right), up = unit(basis.up), fwd = unit(basis.forward);
-  const V3 to_viewer = mul(fwd, -1);
-  std::vector<Light3> lights;
-  for (const Light& l : scene.shading.lights) {
-    const V3 d = unit(add(add(mul(right, l.direction[0]), mul(up, l.direction[1])), mul(to_viewer, l.direction[2])));
-    lights.push_back({d, {l.color[0], l.color[1], l.color[2]}});
-  }
-  const auto& sh = scene.shading;
-  const unsigned crop_mask = scene.crop.preset == CropPreset::None ? scene.crop.mask : crop_preset_mask(scene.crop.preset);
+  const Lighting lighting(scene);
+  const bool shading = scene.shading.enabled;
+  const unsigned crop_mask = crop_mask_of(scene);
 
   Image out;
   out.width = view.width;
@@ -251,7 +294,7 @@ Image render(const Scene& scene, const Volume& volume, const Options& options) {
         s_in = std::max(s_in, s0);
         s_out = std::min(s_out, s1);
       }
-      double C[3] = {0, 0, 0}, A = 0;
+      Rgba acc{0, 0, 0, 0};
       bool any = false;
       double mip = 0, minip = 1, lmip = -1, prev = -1;
       bool lmip_armed = false;
@@ -262,10 +305,7 @@ Image render(const Scene& scene, const Volume& volume, const Options& options) {
         for (int m = 0; m < n; ++m) {
           V3 p = add(o, mul(cam.forward, s_in + (m + 0.5) * step));
           for (int a = 0; a < 3; ++a) p[a] = std::clamp(p[a], 0.0, double(volume.dims[a] - 1));
-          if (!crop_keeps(scene.crop, crop_mask, p)) continue;
-          const V3 mm{(p[0] - cam.centre[0]) * volume.spacing[0], (p[1] - cam.centre[1]) * volume.spacing[1],
-                      (p[2] - cam.centre[2]) * volume.spacing[2]};
-          const double w = clip_weight(scene.clip, mm);
+          const double w = visibility_of(scene, crop_mask, volume, p);
           if (w <= 0) continue;
           const double x = field(volume, p) / max_value;
           if (mip_family) {
@@ -279,25 +319,21 @@ Image render(const Scene& scene, const Volume& volume, const Options& options) {
             }
             continue;
           }
-          const auto c = transfer_sorted(tf, x);
-          const double a = w * (1 - std::pow(1 - c[3], step / delta0));
-          if (a <= 0) continue;
-          double rgb[3] = {a * c[0], a * c[1], a * c[2]};
-          if (sh.enabled) phong(rgb, a, field_gradient_mm(volume, p), lights, to_viewer, sh);
-          const double t = 1 - A;
-          for (int k = 0; k < 3; ++k) C[k] += t * rgb[k];
-          A += t * a;
+          Rgba c = classify_sorted(tf, x, step / delta0);
+          if (w * c[3] <= 0) continue;
+          if (shading) c = lighting.shade(c, field_gradient_mm(volume, p));
+          for (double& ch : c) ch *= w;
+          acc = front_to_back(acc, c);
         }
       }
       if (mip_family && any) {
         double m = mode == CompositeMode::Mip ? mip : mode == CompositeMode::MinIp ? minip : 0;
         if (mode == CompositeMode::Lmip) m = lmip >= 0 ? lmip : (lmip_armed ? prev : mip);
-        C[0] = C[1] = C[2] = m;
-        A = 1;
+        acc = {m, m, m, 1};
       }
       const size_t idx = size_t(py) * size_t(out.width) + size_t(px);
-      for (int k = 0; k < 3; ++k) out.rgb[idx][k] = C[k] + (1 - A) * view.background[k];
-      out.alpha[idx] = A;
+      for (int k = 0; k < 3; ++k) out.rgb[idx][k] = acc[k] + (1 - acc[3]) * view.background[k];
+      out.alpha[idx] = acc[3];
     }
   }
   return out;

@@ -41,9 +41,43 @@ struct Image {
 // background). Throws std::invalid_argument for features it does not model.
 Image render(const Scene& scene, const Volume& volume, const Options& options = {});
 
-// The pieces, exposed for tests of the reference itself.
+// The pieces, exposed for tests of the reference itself and for comparing
+// the golden's samples with the reference at the same positions. Positions
+// are object voxel coordinates (x, y, z); colours (r, g, b, a).
+using Rgba = std::array<double, 4>;
 double field(const Volume& volume, const std::array<double, 3>& p);          // raw voxel units
 std::array<double, 3> field_gradient_mm(const Volume& volume, const std::array<double, 3>& p);
-std::array<double, 4> transfer(const std::vector<TfPoint>& points, double x);  // non-associated
+Rgba transfer(const std::vector<TfPoint>& points, double x);  // non-associated
+// The TF at normalised value x with α' = 1 - (1 - α)^exponent (exponent =
+// sample spacing / Δ0), associated: (α' r, α' g, α' b, α').
+Rgba classify(const std::vector<TfPoint>& points, double x, double exponent);
+// Crop and clip of the scene at p: 0 drops the sample, else its opacity weight.
+double visibility(const Scene& scene, const Volume& volume, const std::array<double, 3>& p);
+
+// Phong of the scene's shading section, lights and viewer in object physical
+// space: shade() takes an associated colour and the field's gradient (value
+// units per mm, object axes) and returns the shaded colour, α unchanged.
+class Lighting {
+ public:
+  explicit Lighting(const Scene& scene);
+  Rgba shade(const Rgba& c, const std::array<double, 3>& gradient_mm) const;
+  // The lights' directions (unit, toward the light) and the view vector
+  // (unit, toward the viewer), object physical space.
+  std::vector<std::array<double, 3>> light_directions() const;
+  const std::array<double, 3>& to_viewer() const { return to_viewer_; }
+
+ private:
+  struct Light3 {
+    std::array<double, 3> dir, color;
+  };
+  std::vector<Light3> lights_;
+  std::array<double, 3> to_viewer_{0, 0, 0};
+  Scene::ShadingSection shading_;
+};
+
+// One compositing step of an associated sample (already weighted) into the
+// accumulated colour: front to back, C += (1 - A) c; back to front, C = c + (1 - a) C.
+Rgba front_to_back(const Rgba& acc, const Rgba& sample);
+Rgba back_to_front(const Rgba& acc, const Rgba& sample);
 
 }  // namespace vpsim::ref
