@@ -1,6 +1,9 @@
 #include "traces/atomic_file.h"
 
 #include <fcntl.h>
+#include <sys/resource.h>
+#include <sys/stat.h>
+#include <sys/syscall.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -17,29 +20,33 @@ namespace {
 
 // --- registry of files to remove on a signal ---
 // Fixed storage and lock-free atomics only: the signal handler may read it at
-// any moment, and may call nothing but unlink and _exit.
+// any moment, and may call nothing but unlink, rmdir, the thread ids and _exit.
 constexpr int kSlots = 64;
+enum SlotState : int { kFree, kFilling, kArmedFile, kArmedDir };
 struct Slot {
-  std::atomic<int> state{0};  // 0 free, 1 being filled, 2 armed
+  std::atomic<int> state{kFree};
   char path[PATH_MAX];
 };
 static_assert(std::atomic<int>::is_always_lock_free);
 Slot g_slots[kSlots];
+std::atomic<pid_t> g_main_thread{0};  // the thread that renames files into place
 
-int register_cleanup(const std::string& path) {
+int register_slot(const std::string& path, SlotState armed) {
   if (path.size() >= PATH_MAX) fail_input("path too long: " + path);
   for (int i = 0; i < kSlots; ++i) {
-    int expected = 0;
-    if (g_slots[i].state.compare_exchange_strong(expected, 1)) {
+    int expected = kFree;
+    if (g_slots[i].state.compare_exchange_strong(expected, kFilling)) {
       std::memcpy(g_slots[i].path, path.c_str(), path.size() + 1);
-      g_slots[i].state.store(2);
+      g_slots[i].state.store(armed);
       return i;
     }
   }
   throw InternalError("more than 64 output files in flight");
 }
 
-void release_cleanup(int slot) { g_slots[slot].state.store(0); }
+int register_cleanup(const std::string& path) { return register_slot(path, kArmedFile); }
+
+void release_cleanup(int slot) { g_slots[slot].state.store(kFree); }
 
 // Releases a registry slot however the scope is left.
 struct Registered {
@@ -50,9 +57,27 @@ struct Registered {
   Registered& operator=(const Registered&) = delete;
 };
 
+pid_t thread_id() { return pid_t(syscall(SYS_gettid)); }
+
 extern "C" void remove_registered_and_exit(int sig) {
+  // Cleaning up on the main thread means no rename of its can slip in after
+  // the unlinks; a signal another thread took is passed on to it.
+  const pid_t main_thread = g_main_thread.load();
+  if (main_thread != 0 && thread_id() != main_thread) {
+    const int saved = errno;  // the interrupted thread goes on
+    syscall(SYS_tgkill, getpid(), main_thread, sig);
+    errno = saved;
+    return;
+  }
   for (Slot& s : g_slots)
-    if (s.state.load() == 2) unlink(s.path);
+    if (s.state.load() == kArmedFile) unlink(s.path);
+  // Directories last, and only empty ones (rmdir refuses others); repeated
+  // until none goes, so nested ones go from the deepest up.
+  for (bool removed = true; removed;) {
+    removed = false;
+    for (Slot& s : g_slots)
+      if (s.state.load() == kArmedDir && rmdir(s.path) == 0) removed = true;
+  }
   _exit(128 + sig);
 }
 
@@ -104,6 +129,16 @@ void write_all(const std::string& file, const std::string& text, const std::stri
   if (close(fd) != 0) fail_io(path_for_errors, errno);
 }
 
+// OpenEXR drops a write that failed at close without a word, so a file cut
+// off by the file-size limit would pass for whole: a file that reached the
+// limit is taken as cut off (EFBIG).
+void check_size_limit(const std::string& file, const std::string& path_for_errors) {
+  rlimit limit{};
+  if (getrlimit(RLIMIT_FSIZE, &limit) != 0 || limit.rlim_cur == RLIM_INFINITY) return;
+  struct stat st {};
+  if (stat(file.c_str(), &st) == 0 && uint64_t(st.st_size) >= uint64_t(limit.rlim_cur)) fail_io(path_for_errors, EFBIG);
+}
+
 }  // namespace
 
 void with_atomic_file(const std::string& path, const std::function<void(const std::string&)>& write) {
@@ -111,6 +146,7 @@ void with_atomic_file(const std::string& path, const std::function<void(const st
   Registered registered(tmp);  // before the file exists, so a signal can never miss it
   try {
     write(tmp);
+    check_size_limit(tmp, path);
     sync_path(tmp, path);
     if (std::rename(tmp.c_str(), path.c_str()) != 0) fail_io(path, errno);
   } catch (...) {
@@ -180,14 +216,30 @@ void FileSet::commit() {
   committed_ = true;
 }
 
+int register_directory_cleanup(const std::string& dir) { return register_slot(dir, kArmedDir); }
+
+void release_directory_cleanup(int slot) { release_cleanup(slot); }
+
 void install_cleanup_signal_handlers() {
+  g_main_thread.store(thread_id());
+  constexpr int kSignals[] = {SIGHUP, SIGINT, SIGQUIT, SIGPIPE, SIGTERM};
   struct sigaction sa {};
   sa.sa_handler = remove_registered_and_exit;
+  sa.sa_flags = SA_RESTART;  // a worker thread passing a signal on goes back to its system call
   sigemptyset(&sa.sa_mask);
-  sigaddset(&sa.sa_mask, SIGINT);  // one handler at a time
-  sigaddset(&sa.sa_mask, SIGTERM);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+  for (int sig : kSignals) sigaddset(&sa.sa_mask, sig);  // one handler at a time
+  for (int sig : kSignals) {
+    struct sigaction old {};
+    // A signal ignored by whoever started us (nohup, a background job) stays ignored.
+    if (sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;
+    sigaction(sig, &sa, nullptr);
+  }
+  // Past RLIMIT_FSIZE a write then fails with EFBIG, an error like a full
+  // disk, instead of the default action killing the process mid-file.
+  struct sigaction ignore {};
+  ignore.sa_handler = SIG_IGN;
+  sigemptyset(&ignore.sa_mask);
+  sigaction(SIGXFSZ, &ignore, nullptr);
 }
 
 }  // namespace vpsim

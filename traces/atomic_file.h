@@ -2,7 +2,8 @@
 // name in its own directory (`<path>.tmp.<pid>`), flushed to disk and renamed
 // into place, so a reader never sees half a file and a failed or interrupted
 // run leaves nothing behind. Temporaries in flight are registered so that a
-// SIGINT/SIGTERM handler can remove them before the process exits.
+// signal handler (SIGHUP, SIGINT, SIGQUIT, SIGPIPE, SIGTERM) can remove them
+// before the process exits.
 #pragma once
 
 #include <cstdint>
@@ -76,8 +77,17 @@ class FileSet {
   bool committed_ = false;
 };
 
-// Installs SIGINT and SIGTERM handlers that unlink every registered file and
-// exit with 128 + signal (130, 143). Call once, early in main.
+// A directory a run created, removed by the signal handler if it is empty
+// then (after the registered files). Returns the slot to release.
+int register_directory_cleanup(const std::string& dir);
+void release_directory_cleanup(int slot);
+
+// Installs handlers of SIGHUP, SIGINT, SIGQUIT, SIGPIPE and SIGTERM that
+// unlink every registered file, remove the registered directories left empty
+// and exit with 128 + signal (129, 130, 131, 141, 143); a signal already
+// ignored at startup (nohup) stays ignored. Ignores SIGXFSZ, so a write past
+// the file-size limit fails with EFBIG like any other write error. Call
+// once, early in main, on the main thread (the one writing the outputs).
 void install_cleanup_signal_handlers();
 
 }  // namespace vpsim
