@@ -1,11 +1,14 @@
 // vpsim: the command line. With tools/fps.cpp (`vpsim fps`), the only files that
 // include CLI11 (slow to compile).
 //
-// Exit codes: 0 ok; 1 internal error; 2 bad input or usage; 3 `compare`
-// found a difference; 130 / 143 interrupted by SIGINT / SIGTERM.
+// Exit codes: 0 ok; 1 internal error; 2 bad input or usage (a failed write
+// too: full disk, file-size limit); 3 `compare` found a difference; 128 +
+// signal when ended by SIGHUP, SIGINT, SIGQUIT, SIGPIPE or SIGTERM (129, 130,
+// 131, 141, 143).
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
+#include <charconv>
 #include <cstdint>
 #include <filesystem>
 #include <iomanip>
@@ -29,6 +32,7 @@
 #include "hwmodel/hw_config.h"
 #include "traces/atomic_file.h"
 #include "traces/image_io.h"
+#include "traces/output_dir.h"
 #include "traces/run_summary.h"
 #include "traces/summary.h"
 #include "tools/fps.h"
@@ -93,14 +97,11 @@ struct GoldenArgs {
 };
 
 int run_golden(const GoldenArgs& args, const std::string& command) {
-  // A bad --out is found before a long render, not after it.
-  std::error_code ec;
-  if (fs::exists(args.out, ec) && !fs::is_directory(args.out, ec))
-    fail_input("--out " + args.out + " exists and is not a directory");
-
   Scene scene = args.scene_file.empty() ? default_scene(args.params)
                                         : load_scene_file(args.scene_file, args.params);
   if (!args.volume.empty()) scene.volume.source = args.volume;
+  // A bad or busy --out is found before a long render, not after it.
+  OutputDir out_dir(args.out, std::cerr);
 
   const Volume volume = load_scene_volume(scene);
   const FrameSetup frame = make_frame(scene, volume);
@@ -108,8 +109,6 @@ int run_golden(const GoldenArgs& args, const std::string& command) {
   const Image image = warp_to_image(result.base_plane, frame);
 
   // Everything is written at the end, as one set: an error leaves no files.
-  fs::create_directories(args.out, ec);
-  if (ec) fail_input("cannot create output directory " + args.out + ": " + ec.message());
   FileSet files;
   const auto write = [&](const char* name, const auto& writer) {
     const std::string path = (fs::path(args.out) / name).string();
@@ -136,6 +135,7 @@ int run_golden(const GoldenArgs& args, const std::string& command) {
   run.outputs.push_back("summary.json");
   write("summary.json", [&](const std::string& p) { write_text_atomic(p, golden_summary_json(run)); });
   files.commit();
+  out_dir.keep();
 
   const GoldenStats& s = result.stats;
   std::cout << "golden: " << image.width << "x" << image.height << " image, " << s.samples << " samples in "
@@ -154,37 +154,16 @@ struct RunArgs {
   TraceOptions trace;
 };
 
-// Traces stream into --out while the run goes on, so with traces on --out is
-// created first; if the run then fails, a directory it created and left
-// empty is removed again (no output of a failed run stays behind).
-class OutDirGuard {
- public:
-  explicit OutDirGuard(const std::string& dir) : dir_(dir) {
-    std::error_code ec;
-    created_ = fs::create_directories(dir_, ec);
-    if (ec) fail_input("cannot create output directory " + dir_ + ": " + ec.message());
-  }
-  ~OutDirGuard() {
-    std::error_code ec;
-    if (created_ && !kept_ && fs::is_empty(dir_, ec)) fs::remove(dir_, ec);
-  }
-  void keep() { kept_ = true; }
-
- private:
-  std::string dir_;
-  bool created_ = false, kept_ = false;
-};
-
 // A trace path: absolute as given, relative ones inside --out (beside hw.toml).
 std::string trace_path(const std::string& out, const std::string& p) {
   return p.empty() || fs::path(p).is_absolute() ? p : (fs::path(out) / p).string();
 }
 
+// The files of `vpsim run` in --out, besides the traces.
+const char* const kRunOutputs[] = {"base_plane.exr", "image.exr", "image.png", "scene.toml", "hw.toml", "stats.json"};
+
 int run_sim(const RunArgs& args, const std::string& command) {
   const GoldenArgs& sa = args.scene;
-  std::error_code ec;
-  if (fs::exists(sa.out, ec) && !fs::is_directory(sa.out, ec))
-    fail_input("--out " + sa.out + " exists and is not a directory");
   Scene scene = sa.scene_file.empty() ? default_scene(sa.params) : load_scene_file(sa.scene_file, sa.params);
   if (!sa.volume.empty()) scene.volume.source = sa.volume;
   const hw::HwConfig config = hw::load_hw_config(args.hw, args.hw_params);
@@ -203,15 +182,15 @@ int run_sim(const RunArgs& args, const std::string& command) {
   topt.hw_toml = hw_toml;
   topt.scene_toml = scene_toml;
   const bool tracing = !topt.vcd.empty() || !topt.timeline.empty() || !topt.csv.empty();
-  if (tracing) parse_window(topt.window.empty() ? "0:" : topt.window);  // a bad window fails before the volume loads
+  std::vector<std::string> outputs;
+  for (const char* name : kRunOutputs) outputs.push_back((fs::path(sa.out) / name).string());
+  if (tracing) check_trace_options(topt, outputs);  // before the volume loads
+  // Traces stream into --out while the run goes on; it is held from here.
+  OutputDir out_dir(sa.out, std::cerr);
   const Volume volume = load_scene_volume(scene);
   const FrameSetup frame = make_frame(scene, volume);
-  std::optional<OutDirGuard> out_dir;
   std::optional<TraceSet> traces;
-  if (tracing) {
-    out_dir.emplace(sa.out);
-    traces.emplace(topt, std::cerr);
-  }
+  if (tracing) traces.emplace(topt, std::cerr);
 
   const bool tty = isatty(2);
   const hw::ChipResult result = hw::simulate(
@@ -238,8 +217,6 @@ int run_sim(const RunArgs& args, const std::string& command) {
   }
   const Image image = warp_to_image(result.base_plane, frame);
 
-  fs::create_directories(sa.out, ec);
-  if (ec) fail_input("cannot create output directory " + sa.out + ": " + ec.message());
   FileSet files;
   const auto write = [&](const char* name, const auto& writer) {
     const std::string path = (fs::path(sa.out) / name).string();
@@ -268,7 +245,7 @@ int run_sim(const RunArgs& args, const std::string& command) {
   run.outputs.push_back("stats.json");
   write("stats.json", [&](const std::string& p) { write_text_atomic(p, sim_stats_json(run)); });
   files.commit();
-  if (out_dir) out_dir->keep();
+  out_dir.keep();
 
   const double frame_s = double(result.cycles) / (config.clock_mhz() * 1e6);
   std::cout << "run: " << result.cycles << " cycles, " << num(frame_s * 1e3, 4) << " ms/frame, "
@@ -327,12 +304,23 @@ int run_compare(const std::string& path_a, const std::string& path_b) {
   return kExitDiffer;
 }
 
+// uint64_t options: CLI11 would take "-1" as 2^64 - 1.
+const CLI::Validator kWholeNumber(
+    [](std::string& s) {
+      uint64_t v = 0;
+      const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+      return !s.empty() && ec == std::errc() && end == s.data() + s.size()
+                 ? std::string()
+                 : "expected a whole number 0 .. 18446744073709551615, got '" + s + "'";
+    },
+    "", "WHOLE_NUMBER");
+
 int run(int argc, char** argv) {
   CLI::App app{"vpsim: cycle-level simulator of VolumePro-style volume-raycasting hardware", "vpsim"};
   app.set_version_flag("--version", vpsim_version());
   app.require_subcommand(1);
-  app.footer("Exit codes: 0 ok, 1 internal error, 2 bad input, 3 compare found a difference, "
-             "130/143 interrupted.");
+  app.footer("Exit codes: 0 ok, 1 internal error, 2 bad input or a failed write, 3 compare found a difference, "
+             "128 + signal when ended by one (129 SIGHUP, 130 SIGINT, 131 SIGQUIT, 141 SIGPIPE, 143 SIGTERM).");
 
   GoldenArgs golden;
   CLI::App* golden_cmd = app.add_subcommand("golden", "Render a scene with the golden raycaster");
@@ -392,6 +380,7 @@ int run(int argc, char** argv) {
   run_cmd->add_option("--trace-max-mb", tr.max_mb,
                       "Refuse a VCD that could exceed this many MB (it says what the whole frame would cost)")
       ->type_name("MB")
+      ->check(kWholeNumber)
       ->default_val(2048)
       ->needs(vcd_opt)
       ->group("Traces (docs/traces.md)");
@@ -402,11 +391,13 @@ int run(int argc, char** argv) {
   run_cmd->add_option("--trace-counter-period", tr.counter_period,
                       "Cycles per timeline counter sample (default 0: 1000-2000 samples over the window)")
       ->type_name("N")
+      ->check(kWholeNumber)
       ->needs(tl_opt)
       ->group("Traces (docs/traces.md)");
   run_cmd->add_option("--trace-min-stall", tr.min_stall,
                       "Leave timeline stall spans shorter than N cycles out (counted in its metadata; default 1)")
       ->type_name("N")
+      ->check(kWholeNumber)
       ->needs(tl_opt)
       ->group("Traces (docs/traces.md)");
   run_cmd->add_option("--trace-csv", tr.csv, "Per-plane time series CSV (relative: in --out)")

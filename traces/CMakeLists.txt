@@ -1,6 +1,7 @@
 # traces/: writers of every output file (images, summaries, traces).
 add_library(vpsim_outputs STATIC
   atomic_file.cpp    # write to a temporary name, rename into place
+  output_dir.cpp     # --out: created, locked for the run, removed if left empty
   image_io.cpp       # the one file that includes OpenImageIO
   summary.cpp        # JSON summaries
   run_summary.cpp    # stats.json of a hardware simulation

@@ -1,8 +1,10 @@
 #include "traces/trace_set.h"
 
 #include <charconv>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 #include <ostream>
+#include <utility>
 
 #include "golden/errors.h"
 #include "traces/slice_csv.h"
@@ -23,7 +25,42 @@ std::string run_comment(const TraceOptions& o) {
   return "command: " + o.command + "\nresolved config: " + o.hw_path + " (hardware), " + o.scene_path + " (scene)";
 }
 
+// The file a name stands for when it is renamed into place: the directory
+// resolved (links, "..") and the last name as it is, since rename replaces
+// a link rather than what it points to.
+std::filesystem::path file_identity(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path p = fs::absolute(path, ec).lexically_normal();
+  const fs::path parent = fs::weakly_canonical(p.parent_path(), ec);
+  return (ec ? p.parent_path() : parent) / p.filename();
+}
+
+void check_limits(const TraceOptions& o) {
+  if (o.max_mb == 0 || o.max_mb > (uint64_t(1) << 40))
+    fail_input("--trace-max-mb " + std::to_string(o.max_mb) + ": must be 1 .. 2^40");
+  if (o.min_stall == 0) fail_input("--trace-min-stall 0: must be >= 1 cycle");
+}
+
 }  // namespace
+
+void check_trace_options(const TraceOptions& o, const std::vector<std::string>& outputs) {
+  if (!o.window.empty()) parse_window(o.window);
+  check_limits(o);
+  std::vector<std::pair<std::string, std::string>> files;  // what, path
+  for (const std::string& p : outputs) files.emplace_back("the run's output", p);
+  if (!o.vcd.empty()) {
+    files.emplace_back("--trace-vcd", o.vcd);
+    files.emplace_back("the GTKWave file of --trace-vcd", vcd_save_file_path(o.vcd));
+  }
+  if (!o.timeline.empty()) files.emplace_back("--trace-timeline", o.timeline);
+  if (!o.csv.empty()) files.emplace_back("--trace-csv", o.csv);
+  for (size_t j = outputs.size(); j < files.size(); ++j)
+    for (size_t i = 0; i < j; ++i)
+      if (file_identity(files[i].second) == file_identity(files[j].second))
+        fail_input(files[j].first + " " + files[j].second + " is the same file as " + files[i].first + " " +
+                   files[i].second + ": give each trace a name of its own");
+}
 
 CycleWindow parse_window(const std::string& text) {
   CycleWindow w;
@@ -42,9 +79,7 @@ CycleWindow parse_window(const std::string& text) {
 
 TraceSet::TraceSet(const TraceOptions& options, std::ostream& notes) : options_(options), notes_(notes) {
   if (!options_.window.empty()) window_ = parse_window(options_.window);
-  if (options_.max_mb == 0 || options_.max_mb > (uint64_t(1) << 40))
-    fail_input("--trace-max-mb " + std::to_string(options_.max_mb) + ": must be 1 .. 2^40");
-  if (options_.min_stall == 0) fail_input("--trace-min-stall 0: must be >= 1 cycle");
+  check_limits(options_);
   if (!options_.vcd.empty()) {
     VcdOptions v;
     v.path = options_.vcd;

@@ -38,6 +38,14 @@ struct CycleWindow {
 // "A:B", "A:" or ":B" in cycles; InputError naming --trace-window otherwise.
 CycleWindow parse_window(const std::string& text);
 
+// Every check of the options that needs no run, for a caller to make before
+// any work (TraceSet makes them again): the window and the limits, and that
+// no two files of the run are one file. `outputs` are the run's other files;
+// the traces' own (the VCD's GTKWave file too) are compared with them and
+// with each other, by directory (symbolic links resolved) and name.
+// InputError naming the flags and the file.
+void check_trace_options(const TraceOptions& options, const std::vector<std::string>& outputs);
+
 class TraceSet final : public hw::ChipObserver {
  public:
   // Validates the options and opens every trace's temporary file (InputError

@@ -82,16 +82,14 @@ std::vector<size_t> select_signals(const sim::ProbeSet& probes, const std::strin
   return out;
 }
 
-namespace {
-std::string save_file_path(const std::string& vcd) {
+std::string vcd_save_file_path(const std::string& vcd) {
   const std::filesystem::path p(vcd);
   return (p.extension() == ".vcd" ? std::filesystem::path(p).replace_extension(".gtkw") : std::filesystem::path(vcd + ".gtkw"))
       .string();
 }
-}  // namespace
 
 VcdWriter::VcdWriter(VcdOptions options)
-    : options_(std::move(options)), stream_(options_.path), save_(save_file_path(options_.path)) {}
+    : options_(std::move(options)), stream_(options_.path), save_(vcd_save_file_path(options_.path)) {}
 
 // The signals shown when the save file opens, under headings; those not
 // selected are left out, every other one is a click away in GTKWave's tree.

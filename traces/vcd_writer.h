@@ -33,6 +33,10 @@ namespace vpsim {
 // registration order; InputError naming `flag` and the pattern if one matches none.
 std::vector<size_t> select_signals(const sim::ProbeSet& probes, const std::string& patterns, const std::string& flag);
 
+// The GTKWave save file written beside a VCD: `trace.gtkw` for `trace.vcd`,
+// `NAME.gtkw` for any other NAME.
+std::string vcd_save_file_path(const std::string& vcd);
+
 struct VcdOptions {
   std::string path;
   std::string signals = "*";
