@@ -46,6 +46,8 @@ add_dependencies(fps_command_test vpsim)
 vpsim_test(traces_test)
 target_link_libraries(traces_test PRIVATE vpsim_hwmodel vpsim_outputs nlohmann_json::nlohmann_json)
 add_dependencies(traces_test vpsim)
+vpsim_test(outputs_test)
+add_dependencies(outputs_test vpsim)
 
 # Random whole runs of `vpsim run --check` with every trace on (tools/random_runs,
 # docs/reliability.md): a fixed seed, so the same runs every time.

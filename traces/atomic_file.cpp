@@ -230,8 +230,10 @@ void install_cleanup_signal_handlers() {
   for (int sig : kSignals) sigaddset(&sa.sa_mask, sig);  // one handler at a time
   for (int sig : kSignals) {
     struct sigaction old {};
-    // A signal ignored by whoever started us (nohup, a background job) stays ignored.
-    if (sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;
+    // Under nohup SIGHUP stays ignored. The others are caught even when
+    // ignored at startup (a background job of a script ignores SIGINT and
+    // SIGQUIT): an interrupt must still clean up.
+    if (sig == SIGHUP && sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;
     sigaction(sig, &sa, nullptr);
   }
   // Past RLIMIT_FSIZE a write then fails with EFBIG, an error like a full

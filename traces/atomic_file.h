@@ -84,8 +84,8 @@ void release_directory_cleanup(int slot);
 
 // Installs handlers of SIGHUP, SIGINT, SIGQUIT, SIGPIPE and SIGTERM that
 // unlink every registered file, remove the registered directories left empty
-// and exit with 128 + signal (129, 130, 131, 141, 143); a signal already
-// ignored at startup (nohup) stays ignored. Ignores SIGXFSZ, so a write past
+// and exit with 128 + signal (129, 130, 131, 141, 143); SIGHUP ignored at
+// startup (nohup) stays ignored. Ignores SIGXFSZ, so a write past
 // the file-size limit fails with EFBIG like any other write error. Call
 // once, early in main, on the main thread (the one writing the outputs).
 void install_cleanup_signal_handlers();
