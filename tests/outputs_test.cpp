@@ -151,10 +151,10 @@ TEST_F(Outputs, FileSizeLimitMidTraceLeavesNothing) {
   const Outcome r = vpsim(traced_run_args(dir_ / "o"), {.fsize = 3000000});
   EXPECT_EQ(r.signal, 0) << "killed by signal " << r.signal;
   EXPECT_EQ(r.code, 2) << r.err;
-  EXPECT_EQ(count_lines(r.err.substr(r.err.find("vpsim: "))), 1) << r.err;
-  EXPECT_NE(r.err.find("vpsim: error: cannot write " + (dir_ / "o" / "t.vcd").string() + ": File too large"),
-            std::string::npos)
-      << r.err;
+  const size_t error = r.err.find("vpsim: ");  // after the trace's size note
+  ASSERT_NE(error, std::string::npos) << r.err;
+  EXPECT_EQ(count_lines(r.err.substr(error)), 1) << r.err;
+  EXPECT_EQ(r.err.substr(error), "vpsim: error: cannot write " + (dir_ / "o" / "t.vcd").string() + ": File too large\n");
   EXPECT_FALSE(fs::exists(dir_ / "o")) << "left: " << files_in(dir_ / "o").size() << " files";
 }
 
