@@ -369,6 +369,8 @@ TEST_F(Outputs, SecondRunWhileTheFirstHoldsTheDirectoryFails) {
 
 // The reproducer: pairs started at once, rendering different views.
 // Each pair leaves the whole set of one run: the image matches the scene.
+// Without the lock the mix came in 2 of 12 pairs, so 4 pairs may miss it:
+// SecondRunWhileTheFirstHoldsTheDirectoryFails is the deterministic check.
 TEST_F(Outputs, ConcurrentPairsLeaveTheFilesOfOneRun) {
   ASSERT_EQ(vpsim(golden_args(dir_ / "ref30", "30")).code, 0);
   ASSERT_EQ(vpsim(golden_args(dir_ / "ref60", "60")).code, 0);
