@@ -333,7 +333,9 @@ TEST_F(Outputs, LockedOutFailsAtOnceWithOneLine) {
   const int fd = open((dir_ / "o").c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
   ASSERT_GE(fd, 0);
   ASSERT_EQ(flock(fd, LOCK_EX | LOCK_NB), 0);
-  for (const auto& args : {golden_args(dir_ / "o"), traced_run_args(dir_ / "o")}) {
+  const std::vector<std::string> fps_args = {"fps", "--volume", "builtin:sphere?n=8", "--preset", "vp500",
+                                             "--out", (dir_ / "o").string()};
+  for (const auto& args : {golden_args(dir_ / "o"), traced_run_args(dir_ / "o"), fps_args}) {
     const auto t0 = std::chrono::steady_clock::now();
     const Outcome r = vpsim(args);
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -31,6 +31,7 @@
 #include "hwmodel/hw_config.h"
 #include "hwmodel/preset_dir.h"
 #include "traces/atomic_file.h"
+#include "traces/output_dir.h"
 #include "traces/run_summary.h"
 
 namespace vpsim {
@@ -529,8 +530,10 @@ std::string join(const std::vector<std::string>& v) {
 
 int run_fps(const FpsArgs& args, const std::string& command) {
   std::error_code ec;
-  if (!args.out.empty() && fs::exists(args.out, ec) && !fs::is_directory(args.out, ec))
-    fail_input("--out " + args.out + " exists and is not a directory");
+  // Held for the whole run, as by `vpsim run`: a second run into the same
+  // directory fails at once (traces/output_dir.h).
+  std::optional<OutputDir> out_dir;
+  if (!args.out.empty()) out_dir.emplace(args.out, std::cerr);
 
   const FpsSet set = load_set(args.set);
 
@@ -647,8 +650,6 @@ int run_fps(const FpsArgs& args, const std::string& command) {
 
   if (!args.out.empty()) {
     // Everything at the end, as one set: an error leaves no files.
-    fs::create_directories(args.out, ec);
-    if (ec) fail_input("cannot create output directory " + args.out + ": " + ec.message());
     FileSet files;
     const auto write = [&](const fs::path& path, const std::string& text) {
       files.add(path.string());
@@ -682,6 +683,7 @@ int run_fps(const FpsArgs& args, const std::string& command) {
       write(dir / "stats.json", sim_stats_json(run));
     }
     files.commit();
+    out_dir->keep();
     for (const std::string& p : files.paths()) std::cerr << "  " << p << "\n";
   }
 
