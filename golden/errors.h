@@ -8,10 +8,16 @@
 #include <stdexcept>
 #include <string>
 
+#include "golden/quote.h"
+
 namespace vpsim {
 
+// Whatever a message holds, what() is one line with no control character:
+// line breaks become spaces, every other control character and invalid
+// UTF-8 byte an escape (golden/quote.h), so no input can drive the terminal
+// or cut the message at a NUL. Quoted input is also bounded: quote_input.
 struct InputError : std::runtime_error {
-  using std::runtime_error::runtime_error;
+  explicit InputError(const std::string& msg) : std::runtime_error(escape_controls(msg, true)) {}
 };
 
 struct InternalError : std::logic_error {

@@ -1,30 +1,45 @@
 // Text that toml++ 3.3.0 may see: golden/toml_text.h.
 #include "toml_text.h"
 
+#include <charconv>
 #include <cstdint>
 #include <cstdio>
+
+#include "golden/quote.h"
 
 namespace vpsim {
 namespace {
 
 // The length of the UTF-8 sequence at s[i] and its code point; 0 if it is
 // not valid (strictly: no overlong form, no surrogate, at most U+10FFFF).
-size_t utf8_at(std::string_view s, size_t i, uint32_t& cp) {
-  const unsigned char b = static_cast<unsigned char>(s[i]);
-  const size_t n = b < 0x80 ? 1 : b >= 0xC2 && b <= 0xDF ? 2 : b >= 0xE0 && b <= 0xEF ? 3 : b >= 0xF0 && b <= 0xF4 ? 4 : 0;
-  if (n == 0 || i + n > s.size()) return 0;
-  cp = n == 1 ? b : n == 2 ? b & 0x1Fu : n == 3 ? b & 0x0Fu : b & 0x07u;
-  for (size_t k = 1; k < n; ++k) {
-    const unsigned char t = static_cast<unsigned char>(s[i + k]);
-    if ((t & 0xC0) != 0x80) return 0;
-    cp = cp << 6 | (t & 0x3Fu);
-  }
-  static constexpr uint32_t kMin[] = {0, 0, 0x80, 0x800, 0x10000};
-  if (cp < kMin[n] || cp > 0x10FFFF || (cp >= 0xD800 && cp <= 0xDFFF)) return 0;
-  return n;
-}
+size_t utf8_at(std::string_view s, size_t i, uint32_t& cp) { return detail::utf8_length(s, i, cp); }
 
 }  // namespace
+
+std::string override_label(std::string_view text) { return "override \"" + quote_input(text) + "\""; }
+
+std::string number_out_of_range(std::string_view raw) {
+  std::string digits;  // without TOML's '_' separators and a leading '+'
+  for (char c : raw)
+    if (c != '_') digits += c;
+  if (!digits.empty() && digits[0] == '+') digits.erase(0, 1);
+  if (digits.empty() || digits.size() > 4096) return "";
+  const char* first = digits.data();
+  const char* last = first + digits.size();
+  const bool integer = digits.find_first_of(".eE") == std::string::npos;
+  if (integer) {
+    int64_t v = 0;
+    const auto [end, ec] = std::from_chars(first, last, v);
+    if (ec == std::errc::result_out_of_range && end == last)
+      return quote_input(raw) + " is out of range for an integer (-9223372036854775808 .. 9223372036854775807)";
+    return "";
+  }
+  double v = 0;
+  const auto [end, ec] = std::from_chars(first, last, v);
+  if (ec == std::errc::result_out_of_range && end == last)
+    return quote_input(raw) + " is out of range for a float (64-bit: magnitudes up to about 1.8e308, down to 2.2e-308)";
+  return "";
+}
 
 bool valid_utf8(std::string_view s) {
   uint32_t cp = 0;

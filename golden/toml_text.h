@@ -29,6 +29,16 @@ struct TomlTextError {
 // `s`, made safe for toml++ as above; throws TomlTextError.
 std::string toml_safe_text(std::string_view s);
 
+// How a message names an override: override "KEY=VALUE", escaped and
+// bounded (golden/quote.h).
+std::string override_label(std::string_view text);
+
+// Why `raw`, written as a TOML decimal integer or float, is no TOML number:
+// "" if it is one or is no number at all. An override's value toml++ cannot
+// parse is taken as a string; "1e309" or "18446744073709551615" are meant as
+// numbers, and are errors ("out of range"), not strings.
+std::string number_out_of_range(std::string_view raw);
+
 // Strictly valid UTF-8: no overlong form, no surrogate, at most U+10FFFF.
 bool valid_utf8(std::string_view s);
 
