@@ -1,5 +1,11 @@
 # golden/: the scene it defines, the volumes it reads, and the reference renderer.
 
+add_library(vpsim_input STATIC
+  input_file.cpp     # the one guarded way a user's file is opened
+  stderr_capture.cpp # library chatter on fd 2 captured around a call
+)
+target_include_directories(vpsim_input PUBLIC ${PROJECT_SOURCE_DIR})
+
 add_library(vpsim_volume STATIC
   volume.cpp         # Volume, conversion rule, spec dispatch, memory limit
   volume_nifti.cpp   # NIfTI-1/2 through niftilib
@@ -8,14 +14,14 @@ add_library(vpsim_volume STATIC
   builtin.cpp        # built-in signals
 )
 target_include_directories(vpsim_volume PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(vpsim_volume PRIVATE vpsim_nifti vpsim_teem ZLIB::ZLIB)
+target_link_libraries(vpsim_volume PUBLIC vpsim_input PRIVATE vpsim_nifti vpsim_teem ZLIB::ZLIB)
 
 add_library(vpsim_scene STATIC
   scene.cpp          # TOML scene: parse, validate, overrides, resolved output
   toml_text.cpp      # what toml++ may see (a check before every parse)
 )
 target_include_directories(vpsim_scene PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(vpsim_scene PUBLIC tomlplusplus::tomlplusplus)
+target_link_libraries(vpsim_scene PUBLIC vpsim_input tomlplusplus::tomlplusplus)
 
 add_library(vpsim_golden STATIC
   frame.cpp          # the driver: scene + volume -> frame set-up

@@ -26,7 +26,8 @@
 #include <utility>
 
 #include "errors.h"
-#include "file_kind.h"
+#include "golden/input_file.h"
+#include "golden/quote.h"
 #include "toml_text.h"
 
 namespace vpsim {
@@ -155,9 +156,7 @@ std::string node_text(const toml::node& n) {
 std::string describe(const toml::node& n) {
   static constexpr const char* kind[] = {"nothing", "table",   "array", "string",   "integer",
                                          "float",   "boolean", "date",  "time", "date-time"};
-  std::string text = node_text(n);
-  if (text.size() > 80) text = text.substr(0, 77) + "...";
-  return std::string(kind[static_cast<int>(n.type())]) + " " + text;
+  return std::string(kind[static_cast<int>(n.type())]) + " " + quote_input(node_text(n), 40);
 }
 
 size_t edit_distance(std::string_view a, std::string_view b) {  // with transpositions
@@ -239,13 +238,13 @@ struct Context {
   Table open(const toml::table* t, std::string path);
 
   std::string where(const std::string& key) const {
-    std::string s = origin;
+    std::string s = quote_input(origin);
     for (auto it = overrides.rbegin(); it != overrides.rend(); ++it)
       if (key == it->first || key.starts_with(it->first + ".")) {
-        s += " (override \"" + it->second + "\")";
+        s += " (" + override_label(it->second) + ")";
         break;
       }
-    return s + ": " + key + ": ";
+    return s + ": " + quote_input(key) + ": ";
   }
   void error(const std::string& key, const std::string& msg) {
     if (!first_error) first_error = where(key) + msg;
@@ -259,7 +258,8 @@ struct Context {
         if (r.used.count(k.str())) continue;
         std::string key = r.path.empty() ? std::string(k.str()) : r.path + "." + std::string(k.str());
         std::string msg = where(key) + "unknown key";
-        std::string near = closest_key(key, known);
+        // A long key is no typo (and the edit distance is quadratic in it).
+        std::string near = key.size() <= 128 ? closest_key(key, known) : std::string();
         if (!near.empty()) msg += "; did you mean " + near + "?";
         fail_input(msg);
       }
@@ -664,7 +664,7 @@ std::optional<size_t> as_index(const std::string& part) {
 // array element or append exactly one.
 void insert_at(toml::table& root, const std::vector<std::string>& path, const toml::node& value,
                const std::string& text) {
-  auto bad = [&](const std::string& what) { fail_input("override \"" + text + "\": " + what); };
+  auto bad = [&](const std::string& what) { fail_input(override_label(text) + ": " + what); };
   toml::node* cur = &root;
   std::string at;
   for (size_t i = 0; i < path.size(); ++i) {
@@ -678,9 +678,9 @@ void insert_at(toml::table& root, const std::vector<std::string>& path, const to
       else cur = &t->insert_or_assign(part, toml::table{}).first->second;
     } else if (auto* a = cur->as_array()) {
       auto idx = as_index(part);
-      if (!idx) bad(at + " is an array; \"" + part + "\" is not an index");
+      if (!idx) bad(quote_input(at) + " is an array; \"" + quote_input(part) + "\" is not an index");
       if (*idx > a->size())
-        bad("index " + part + " skips past the end of " + at + " (" + std::to_string(a->size()) +
+        bad("index " + part + " skips past the end of " + quote_input(at) + " (" + std::to_string(a->size()) +
             " elements)");
       if (*idx == a->size()) {
         if (last) a->push_back(value);
@@ -691,7 +691,7 @@ void insert_at(toml::table& root, const std::vector<std::string>& path, const to
       }
       cur = a->get(*idx);
     } else {
-      bad(at + " is " + describe(*cur) + ", not a table");
+      bad(quote_input(at) + " is " + describe(*cur) + ", not a table");
     }
     at += (at.empty() ? "" : ".") + part;
   }
@@ -701,14 +701,14 @@ void insert_at(toml::table& root, const std::vector<std::string>& path, const to
 void apply_overrides(toml::table& root, const std::vector<std::string>& overrides, Context& cx) {
   for (const std::string& text : overrides) {
     size_t eq = text.find('=');
-    if (eq == std::string::npos) fail_input("override \"" + text + "\": expected dotted.key=value");
+    if (eq == std::string::npos) fail_input(override_label(text) + ": expected dotted.key=value");
     std::string key = trim(std::string_view(text).substr(0, eq));
     std::string raw = trim(std::string_view(text).substr(eq + 1));
     std::vector<std::string> path;
     for (size_t b = 0;;) {
       size_t dot = key.find('.', b);
       path.push_back(trim(std::string_view(key).substr(b, dot == std::string::npos ? dot : dot - b)));
-      if (path.back().empty()) fail_input("override \"" + text + "\": empty key or key component");
+      if (path.back().empty()) fail_input(override_label(text) + ": empty key or key component");
       if (dot == std::string::npos) break;
       b = dot + 1;
     }
@@ -721,8 +721,11 @@ void apply_overrides(toml::table& root, const std::vector<std::string>& override
     } catch (const TomlTextError&) {
     }
     if (parsed.size() != 1 || !parsed.contains("x")) {
+      // A number TOML cannot hold is an error, not the string "1e309".
+      if (const std::string why = number_out_of_range(raw); !why.empty())
+        fail_input(override_label(text) + ": " + why);
       // A TOML string is UTF-8: anything else could not be written back (scene_to_toml).
-      if (!valid_utf8(raw)) fail_input("override \"" + text + "\": the value is not valid UTF-8");
+      if (!valid_utf8(raw)) fail_input(override_label(text) + ": the value is not valid UTF-8");
       parsed = toml::table{{"x", raw}};
     }
     insert_at(root, path, *parsed.get("x"), text);
@@ -736,11 +739,11 @@ toml::table parse_toml(const std::string& text, const std::string& origin) {
   try {
     return toml::parse(toml_safe_text(text), std::string_view(origin));
   } catch (const TomlTextError& e) {
-    fail_input(origin + ":" + std::to_string(e.line) + ":" + std::to_string(e.column) + ": " + e.what);
+    fail_input(quote_input(origin) + ":" + std::to_string(e.line) + ":" + std::to_string(e.column) + ": " + e.what);
   } catch (const toml::parse_error& e) {
     const auto& b = e.source().begin;
-    fail_input(origin + ":" + std::to_string(b.line) + ":" + std::to_string(b.column) + ": " +
-               std::string(e.description()));
+    fail_input(quote_input(origin) + ":" + std::to_string(b.line) + ":" + std::to_string(b.column) + ": " +
+               quote_message(e.description()));
   }
 }
 
@@ -760,16 +763,7 @@ Scene parse_scene(const std::string& toml_text, const std::string& origin,
 }
 
 Scene load_scene_file(const std::string& path, const std::vector<std::string>& overrides) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) fail_input(path + ": is a directory, not a scene file");
-  if (const std::string kind = special_file_kind(path); !kind.empty())
-    fail_input(path + ": is " + kind + ", not a regular file (scenes are read from files only)");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail_input(path + ": cannot open scene file: " + std::strerror(errno));
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) fail_input(path + ": cannot read scene file");
-  return parse_scene(text.str(), path, overrides);
+  return parse_scene(read_input_file(path, path, kMaxTextFileBytes, "scene files"), path, overrides);
 }
 
 Scene default_scene(const std::vector<std::string>& overrides) {

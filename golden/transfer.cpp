@@ -11,7 +11,8 @@
 #include <tbb/parallel_for.h>
 
 #include "golden/errors.h"
-#include "golden/file_kind.h"
+#include "golden/input_file.h"
+#include "golden/quote.h"
 
 namespace vpsim {
 
@@ -72,9 +73,7 @@ double mean_absorption(double y0, double y1) {
 }
 
 [[noreturn]] void table_error(const std::string& path, int line, const std::string& what) {
-  std::ostringstream s;
-  s << path << ":" << line << ": " << what;
-  fail_input(s.str());
+  fail_input(quote_input(path) + ":" + std::to_string(line) + ": " + what);
 }
 
 }  // namespace
@@ -92,18 +91,21 @@ std::vector<std::array<double, 4>> sample_tf(const std::vector<TfPoint>& points,
   return out;
 }
 
+// The file's contents are never quoted, only numbers it holds: a table
+// file named by mistake (/etc/passwd) must not print its lines.
 std::vector<std::array<double, 4>> read_tf_table_file(const std::string& path, int size) {
-  if (const std::string kind = special_file_kind(path); !kind.empty())
-    fail_input(path + ": is " + kind + ", not a regular table file");
-  std::ifstream in(path);
-  if (!in) fail_input(path + ": cannot open table file");
+  const std::string text = read_input_file(path, path, kMaxTextFileBytes, "table files");
+  if (text.find('\0') != std::string::npos)
+    fail_input(quote_input(path) + ": not a text file (it holds a NUL byte); expected rows of \"r g b a\"");
+  std::istringstream in(text);
   std::vector<std::array<double, 4>> rows;
-  std::string text;
+  std::string row_text;
   int line = 0;
-  while (std::getline(in, text)) {
+  static const char* const kOrdinal[] = {"1st", "2nd", "3rd", "4th"};
+  while (std::getline(in, row_text)) {
     ++line;
-    text = text.substr(0, text.find('#'));
-    std::istringstream tokens(text);
+    row_text = row_text.substr(0, row_text.find('#'));
+    std::istringstream tokens(row_text);
     std::array<double, 4> row{};
     int count = 0;
     for (std::string tok; tokens >> tok; ++count) {
@@ -112,10 +114,12 @@ std::vector<std::array<double, 4>> read_tf_table_file(const std::string& path, i
       const char* last = tok.data() + tok.size();
       double x = 0;
       const auto [end, ec] = std::from_chars(first, last, x);
-      if (ec == std::errc::result_out_of_range) table_error(path, line, "value " + tok + " is outside [0, 1]");
-      if (ec != std::errc() || end != last) table_error(path, line, "'" + tok + "' is not a number");
+      const std::string which = std::string("the ") + kOrdinal[count] + " value";
+      if (end != last || (ec != std::errc() && ec != std::errc::result_out_of_range))
+        table_error(path, line, which + " is not a number (expected \"r g b a\", each in [0, 1])");
+      if (ec == std::errc::result_out_of_range) table_error(path, line, which + ", " + tok + ", is outside [0, 1]");
       if (std::isnan(x)) table_error(path, line, "NaN is not a valid table value");
-      if (!(x >= 0.0 && x <= 1.0)) table_error(path, line, "value " + tok + " is outside [0, 1]");
+      if (!(x >= 0.0 && x <= 1.0)) table_error(path, line, which + ", " + tok + ", is outside [0, 1]");
       row[size_t(count)] = x;
     }
     if (count == 0) continue;  // blank or comment-only line
@@ -123,7 +127,6 @@ std::vector<std::array<double, 4>> read_tf_table_file(const std::string& path, i
     if (int(rows.size()) == size) table_error(path, line, "more than the expected " + std::to_string(size) + " rows");
     rows.push_back(row);
   }
-  if (in.bad()) fail_input(path + ": read error");
   if (int(rows.size()) != size) {
     table_error(path, std::max(line, 1),
                 "expected " + std::to_string(size) + " rows, found " + std::to_string(rows.size()) + " at end of file");

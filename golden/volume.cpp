@@ -16,17 +16,18 @@
 
 #include "golden/builtin.h"
 #include "golden/errors.h"
-#include "golden/file_kind.h"
+#include "golden/input_file.h"
+#include "golden/memory_error.h"
+#include "golden/quote.h"
 #include "golden/volume_readers.h"
 
 namespace vpsim {
 namespace detail {
 
 void fail_volume(const std::string& spec, const std::string& problem) {
-  std::string line = spec + ": " + problem;
-  // Library messages may carry newlines; the contract is one line.
-  std::replace(line.begin(), line.end(), '\n', ' ');
-  throw InputError(line);
+  // The spec is the user's, the problem may quote a header or a library's
+  // message: both bounded and escaped (InputError makes it one line).
+  throw InputError(quote_input(spec) + ": " + quote_message(problem));
 }
 
 // ---- query strings -------------------------------------------------------
@@ -174,7 +175,7 @@ std::array<int, 3> check_dims(const std::string& spec, const std::array<int64_t,
   if (!bytes || *bytes > max_bytes) {
     std::string need = bytes ? std::to_string(*bytes) : std::string("more than 2^64");
     fail_volume(spec, "dims " + dims_text(dims) + " need " + need + " bytes of voxels, over the limit of " +
-                          std::to_string(max_bytes) + " bytes (max_bytes)");
+                          std::to_string(max_bytes) + " bytes (max_bytes); raise volume.max_mib for a larger volume");
   }
   return {int(dims[0]), int(dims[1]), int(dims[2])};
 }
@@ -318,7 +319,9 @@ Volume make_volume(const std::string& spec, const std::array<int, 3>& dims, cons
 
   const double lo = vol.window[0], hi = vol.window[1];
   const uint32_t max_value = vol.max_value();
-  vol.voxels.resize(n);
+  allocating("the " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" + std::to_string(dims[2]) +
+                 " voxel array",
+             uint64_t(n) * 2, [&] { vol.voxels.resize(n); });
   visit_samples(samples, [&](const auto* p) {
     for (size_t i = 0; i < n; ++i) vol.voxels[i] = convert_to_voxel(source_value(p[i], samples), lo, hi, max_value);
   });
@@ -401,17 +404,13 @@ void check_options(const std::string& spec, const VolumeLoadOptions& options) {
   if (options.spacing) detail::check_spacing(spec, *options.spacing);
 }
 
-// Missing and unreadable files get one clear message before any library
-// sees the path (the spec in the message names the file).
-void check_readable(const std::string& spec, const std::string& path) {
-  std::error_code ec;
-  auto st = std::filesystem::status(path, ec);
-  if (!std::filesystem::exists(st)) fail_volume(spec, "file not found");
-  if (std::filesystem::is_directory(st)) fail_volume(spec, "is a directory, not a volume file");
-  // Before opening: a FIFO would block the open, a device never end.
-  if (const std::string kind = special_file_kind(path); !kind.empty())
-    fail_volume(spec, "is " + kind + ", not a regular file (volumes are read from files only)");
-  if (!std::ifstream(path, std::ios::binary)) fail_volume(spec, "file cannot be opened for reading");
+// Missing, special and unreadable files get one clear message before any
+// library sees the path (input_file.h). A valid volume file is at most
+// float64 samples (4 bytes per voxel byte) after a header and extensions of
+// up to the budget (NIfTI's vox_offset limit): 5 budgets and 1 MiB.
+void check_readable(const std::string& spec, const std::string& path, uint64_t max_bytes) {
+  const uint64_t limit = detail::checked_mul(max_bytes, 5).value_or(UINT64_MAX);
+  check_input_file(path, spec, limit > UINT64_MAX - (1u << 20) ? UINT64_MAX : limit + (1u << 20), "volume files");
 }
 
 }  // namespace
@@ -425,7 +424,7 @@ Volume load_volume(const std::string& spec, const VolumeLoadOptions& options) {
   detail::Query query = q == std::string::npos ? detail::Query{} : detail::parse_query(spec, spec.substr(q + 1));
   VolumeLoadOptions opts = apply_query(spec, path, query, options);
   check_options(spec, opts);
-  check_readable(spec, path);
+  check_readable(spec, path, opts.max_bytes);
 
   Format format = format_of(path);
   if (format == Format::nifti || format == Format::nrrd) {

@@ -12,6 +12,7 @@
 #include <fstream>
 #include <memory>
 
+#include "golden/stderr_capture.h"
 #include "golden/volume_readers.h"
 
 namespace vpsim::detail {
@@ -250,7 +251,13 @@ NrrdPtr load(const std::string& spec, const std::string& path, bool header_only)
   NioPtr nio(nrrdIoStateNew());
   nio->skipData = header_only ? AIR_TRUE : AIR_FALSE;
   NrrdPtr n(nrrdNew());
-  if (nrrdLoad(n.get(), path.c_str(), nio.get()) != 0)
+  // Teem warns on stderr even on success ("finished reading raw data, but
+  // file not at EOF"); its errors come through biff.
+  nrrdStateVerboseIO = 0;
+  StderrCapture quiet;
+  const int failed = nrrdLoad(n.get(), path.c_str(), nio.get());
+  quiet.finish();
+  if (failed != 0)
     fail_volume(spec, std::string(header_only ? "not a readable NRRD file: " : "NRRD data truncated or unreadable: ") + biff_cause());
   return n;
 }

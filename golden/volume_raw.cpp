@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "golden/memory_error.h"
 #include "golden/volume_readers.h"
 
 namespace vpsim::detail {
@@ -57,7 +58,7 @@ Volume read_raw(const std::string& spec, const std::string& path, const VolumeLo
   std::optional<uint64_t> data_bytes = checked_mul(count, type_size(*type));
   std::error_code ec;
   uint64_t actual = std::filesystem::file_size(path, ec);
-  if (ec) fail_volume(spec, "cannot read the size of '" + path + "': " + ec.message());
+  if (ec) fail_volume(spec, "cannot read the size of the file: " + ec.message());
   if (!data_bytes || *data_bytes > UINT64_MAX - raw.header_bytes || raw.header_bytes + *data_bytes != actual) {
     std::string expected = data_bytes && *data_bytes <= UINT64_MAX - raw.header_bytes
                                ? std::to_string(raw.header_bytes + *data_bytes)
@@ -68,7 +69,8 @@ Volume read_raw(const std::string& spec, const std::string& path, const VolumeLo
                           "), file has " + std::to_string(actual) + " bytes");
   }
 
-  std::vector<unsigned char> bytes(*data_bytes);
+  std::vector<unsigned char> bytes = allocating("the " + std::to_string(*data_bytes) + "-byte raw data", *data_bytes,
+                                                [&] { return std::vector<unsigned char>(*data_bytes); });
   std::ifstream in(path, std::ios::binary);
   in.seekg(std::streamoff(raw.header_bytes));
   in.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(bytes.size()));

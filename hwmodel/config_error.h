@@ -13,7 +13,7 @@ namespace vpsim::hw {
 
 struct ConfigError : InputError {
   ConfigError(std::string key, const std::string& problem)
-      : InputError(key + ": " + problem), key_(std::move(key)) {}
+      : InputError(quote_input(key) + ": " + problem), key_(std::move(key)) {}
   const std::string& key() const { return key_; }
 
  private:

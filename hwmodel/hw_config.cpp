@@ -10,13 +10,20 @@
 #include <sstream>
 #include <string_view>
 
-#include "golden/file_kind.h"
+#include "golden/input_file.h"
+#include "golden/quote.h"
 #include "golden/toml_text.h"
 #include "hwmodel/config_error.h"
 #include "hwmodel/hw_config.h"
 
 namespace vpsim::hw {
 namespace {
+
+const char* toml_type_name(const toml::node& n) {
+  static constexpr const char* kind[] = {"nothing", "a table",   "an array", "a string",   "an integer",
+                                         "a float",   "a boolean", "a date",  "a time", "a date-time"};
+  return kind[static_cast<int>(n.type())];
+}
 
 // One key of the config: how to read it from TOML and how to print it.
 struct Key {
@@ -94,7 +101,7 @@ std::vector<Key> keys_of(HwConfig& c) {
          try {
            m.layout = parse_layout(name);
          } catch (const ConfigError&) {
-           throw ConfigError("memory.layout", where + "'" + name + "' is not one of linear, blocked, skewed");
+           throw ConfigError("memory.layout", where + "'" + quote_input(name) + "' is not one of linear, blocked, skewed");
          }
        },
        [&m] {
@@ -137,8 +144,9 @@ toml::table parse_text(const std::string& text, const std::string& origin) {
   } catch (const TomlTextError& e) {
     throw ConfigError(origin, std::to_string(e.line) + ":" + std::to_string(e.column) + ": " + e.what);
   } catch (const toml::parse_error& e) {
-    throw ConfigError(origin, std::to_string(e.source().begin.line) + ":" + std::to_string(e.source().begin.column) +
-                                  ": " + std::string(e.description()));
+    throw ConfigError(origin, std::to_string(e.source().begin.line) + ":" +
+                                               std::to_string(e.source().begin.column) + ": " +
+                                               quote_message(e.description()));
   }
 }
 
@@ -153,7 +161,7 @@ std::string trim(std::string_view s) {
 // So no override sets a key other than its own, and none reaches toml++
 // unchecked.
 toml::table parse_override(const std::string& o) {
-  const std::string where = "override \"" + o + "\"";
+  const std::string where = override_label(o);
   const size_t eq = o.find('=');
   if (eq == std::string::npos) throw ConfigError(where, "expected key=value");
   const std::string key = trim(std::string_view(o).substr(0, eq)), raw = trim(std::string_view(o).substr(eq + 1));
@@ -172,6 +180,8 @@ toml::table parse_override(const std::string& o) {
   } catch (const TomlTextError&) {
   }
   if (value.size() != 1 || !value.contains("x")) {
+    // A number TOML cannot hold is an error, not the string "1e309".
+    if (const std::string why = number_out_of_range(raw); !why.empty()) throw ConfigError(key, where + ": " + why);
     if (!valid_utf8(raw)) throw ConfigError(key, where + ": the value is not valid UTF-8");
     value = toml::table{{"x", raw}};
   }
@@ -205,12 +215,17 @@ HwConfig parse_hw_config(const std::string& text, const std::string& origin,
     leaves(t, "", all);
     for (const auto& [name, node] : all) {
       auto k = std::find_if(keys.begin(), keys.end(), [&n = name](const Key& x) { return x.name == n; });
-      if (k == keys.end()) throw ConfigError(name, where + "unknown key (docs/hwmodel.md lists the keys)");
+      if (k == keys.end()) {
+        // "memory = 5": a table's name given a value.
+        const bool is_table = std::any_of(keys.begin(), keys.end(), [&n = name](const Key& x) { return x.name.rfind(n + ".", 0) == 0; });
+        if (is_table) throw ConfigError(name, where + "expected a table ([" + name + "] or " + name + ".KEY = ...), got " + std::string(toml_type_name(*node)));
+        throw ConfigError(name, where + "unknown key (docs/hwmodel.md lists the keys)");
+      }
       k->read(*node, where);
     }
   };
-  apply(parse_text(text, origin), origin + ": ");
-  for (const std::string& o : overrides) apply(parse_override(o), "override \"" + o + "\": ");
+  apply(parse_text(text, origin), quote_input(origin) + ": ");
+  for (const std::string& o : overrides) apply(parse_override(o), override_label(o) + ": ");
   c.validate();
   return c;
 }
@@ -219,13 +234,13 @@ HwConfig load_hw_config(const std::string& preset_or_file, const std::vector<std
   std::string path = preset_or_file;
   if (path.find('/') == std::string::npos && path.find(".toml") == std::string::npos)
     path = std::string(VPSIM_PRESET_DIR) + "/" + path + ".toml";
-  if (const std::string kind = special_file_kind(path); !kind.empty())
-    throw ConfigError("--hw", path + " is " + kind + ", not a regular file");
-  std::ifstream in(path);
-  if (!in) throw ConfigError("--hw", "cannot read " + path + " (a preset name from hwmodel/presets/ or a TOML file)");
-  std::ostringstream s;
-  s << in.rdbuf();
-  return parse_hw_config(s.str(), path, overrides);
+  std::string text;
+  try {
+    text = read_input_file(path, path, kMaxTextFileBytes, "hardware configs");
+  } catch (const InputError& e) {
+    throw ConfigError("--hw", std::string(e.what()) + " (a preset name from hwmodel/presets/ or a TOML file)");
+  }
+  return parse_hw_config(text, path, overrides);
 }
 
 std::string hw_config_to_toml(const HwConfig& config) {

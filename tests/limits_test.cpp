@@ -784,7 +784,7 @@ TEST_F(LimitsFiles, SpecialFilesAreRefusedBeforeOpening) {
       {{"golden", "--scene", path("fifo.toml")}, "fifo.toml: is a FIFO (named pipe), not a regular file"},
       {{"golden", "--volume", "builtin:sphere?n=8", "-p", "classification.table_file=\"" + path("table.txt") + "\""},
        "table.txt: is a FIFO (named pipe)"},
-      {{"run", "--volume", "builtin:sphere?n=8", "--hw", path("hw.toml")}, "hw.toml is a FIFO (named pipe)"},
+      {{"run", "--volume", "builtin:sphere?n=8", "--hw", path("hw.toml")}, "hw.toml: is a FIFO (named pipe)"},
       {{"golden", "--volume", "/dev/null?dims=2x2x2&type=uint8"}, "/dev/null?dims=2x2x2&type=uint8: is a character device"},
   };
   for (const Case& c : cases) {

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <new>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -21,6 +22,7 @@
 #include "golden/builtin.h"
 #include "golden/errors.h"
 #include "golden/frame.h"
+#include "golden/quote.h"
 #include "golden/raycaster.h"
 #include "golden/scene.h"
 #include "golden/volume.h"
@@ -76,9 +78,10 @@ std::string one_line(std::string s) {
   return s;
 }
 
-// Errors are one line on stderr, whatever the message holds.
+// Errors are one line on stderr, whatever the message holds: no control
+// character (golden/quote.h), and bounded.
 void print_error(const char* kind, const std::string& message) {
-  std::cerr << "vpsim: " << kind << ": " << one_line(message) << std::endl;
+  std::cerr << "vpsim: " << kind << ": " << quote_input(escape_controls(message, true), 1000) << std::endl;
 }
 
 std::string rgba_text(const arith::Rgba& p) {
@@ -308,8 +311,8 @@ int run_compare(const std::string& path_a, const std::string& path_b) {
   const Image a = read_image(path_a), b = read_image(path_b);
   const ImageComparison c = compare_images(a, b);
   if (!c.same_size)
-    fail_input("images differ in size: " + path_a + " is " + std::to_string(a.width) + "x" +
-               std::to_string(a.height) + ", " + path_b + " is " + std::to_string(b.width) + "x" +
+    fail_input("images differ in size: " + quote_input(path_a) + " is " + std::to_string(a.width) + "x" +
+               std::to_string(a.height) + ", " + quote_input(path_b) + " is " + std::to_string(b.width) + "x" +
                std::to_string(b.height));
   if (c.bit_exact) {
     std::cout << "bit-exact\n";
@@ -456,6 +459,10 @@ int main(int argc, char** argv) {
   } catch (const InternalError& e) {
     print_error("internal error", e.what());
     return kExitInternal;
+  } catch (const std::bad_alloc&) {
+    // An allocation the input sized, not caught where the size was known.
+    print_error("error", "out of memory: the input asks for more memory than the host could allocate");
+    return kExitInput;
   } catch (const std::exception& e) {
     print_error("internal error", e.what());
     return kExitInternal;

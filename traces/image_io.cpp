@@ -13,6 +13,10 @@
 #include <vector>
 
 #include "golden/errors.h"
+#include "golden/input_file.h"
+#include "golden/memory_error.h"
+#include "golden/quote.h"
+#include "golden/stderr_capture.h"
 #include "traces/atomic_file.h"
 
 namespace vpsim {
@@ -57,17 +61,37 @@ void write_png(const std::string& path, const Image& image) {
   write_oiio(path, "png", spec, rgb.data());
 }
 
+// Images to compare are at most the image budget (golden/image.h): the
+// header's size is checked before any pixel is allocated, and the file, at
+// most 16 bytes a pixel (float RGBA, uncompressed) and 1 MiB, before OIIO
+// opens it. libpng and others print to stderr before OIIO reports their
+// failure: that text is captured, and OIIO's error is the message.
 Image read_image(const std::string& path) {
+  const std::string name = quote_input(path);
+  check_input_file(path, path, kMaxImagePixels * sizeof(arith::Rgba) + (uint64_t(1) << 20), "images");
+  StderrCapture quiet;
   // Keep stored values as they are: OIIO would otherwise premultiply PNG alpha.
   OIIO::ImageSpec config;
   config.attribute("oiio:UnassociatedAlpha", 1);
   auto in = OIIO::ImageInput::open(path, &config);
-  if (!in) fail_input("cannot read image " + path + ": " + OIIO::geterror());
+  if (!in) fail_input("cannot read image " + name + ": " + quote_message(OIIO::geterror()));
   const OIIO::ImageSpec& spec = in->spec();
   const int channels = std::min(spec.nchannels, 4);
-  std::vector<float> data(size_t(spec.width) * size_t(spec.height) * size_t(channels));
-  if (!in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, data.data()))
-    fail_input("cannot read image " + path + ": " + in->geterror());
+  const uint64_t pixels = uint64_t(std::max(spec.width, 0)) * uint64_t(std::max(spec.height, 0));
+  if (spec.width <= 0 || spec.height <= 0 || channels <= 0)
+    fail_input("cannot read image " + name + ": it has no pixels (" + std::to_string(spec.width) + "x" +
+               std::to_string(spec.height) + ", " + std::to_string(spec.nchannels) + " channels)");
+  if (pixels > kMaxImagePixels)
+    fail_input("image " + name + " is " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
+               ", over the image budget of " + std::to_string(kMaxImagePixels) + " pixels (16384x16384)");
+  const uint64_t floats = pixels * uint64_t(channels);
+  std::vector<float> data = allocating("reading the " + std::to_string(spec.width) + "x" + std::to_string(spec.height) +
+                                           " image " + name,
+                                       floats * sizeof(float), [&] { return std::vector<float>(size_t(floats)); });
+  const bool read = allocating("reading the image " + name, floats * sizeof(float),
+                               [&] { return in->read_image(0, 0, 0, channels, OIIO::TypeDesc::FLOAT, data.data()); });
+  if (!read) fail_input("cannot read image " + name + ": " + quote_message(in->geterror()));
+  quiet.finish();
 
   Image image(spec.width, spec.height);
   for (size_t i = 0; i < image.pixels.size(); ++i) {
