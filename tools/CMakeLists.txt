@@ -1,6 +1,12 @@
 # tools/: the vpsim command and scripts.
+# The comparison-set reader apart, so that tests/fuzz can fuzz it.
+add_library(vpsim_fps_set STATIC fps_set.cpp)
+target_include_directories(vpsim_fps_set PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vpsim_fps_set PUBLIC vpsim_volume vpsim_scene)
+target_compile_definitions(vpsim_fps_set PRIVATE VPSIM_FPS_SET_DIR="${PROJECT_SOURCE_DIR}/hwmodel/presets/fps")
+
 add_executable(vpsim vpsim.cpp fps.cpp)
-target_link_libraries(vpsim PRIVATE vpsim_golden vpsim_hwmodel vpsim_outputs CLI11::CLI11)
+target_link_libraries(vpsim PRIVATE vpsim_golden vpsim_hwmodel vpsim_outputs vpsim_fps_set CLI11::CLI11)
 target_compile_definitions(vpsim PRIVATE VPSIM_PRESET_DIR="${PROJECT_SOURCE_DIR}/hwmodel/presets"
                                          VPSIM_FPS_SET_DIR="${PROJECT_SOURCE_DIR}/hwmodel/presets/fps")
 

@@ -25,3 +25,6 @@ vpsim_fuzzer(fuzz_scene toml_impl.cpp)
 # on a tiny volume (harness_hw.h); toml++ instrumented as for fuzz_scene.
 vpsim_fuzzer(fuzz_hw_config toml_impl.cpp)
 target_link_libraries(fuzz_hw_config PRIVATE vpsim_hwmodel)
+# `vpsim fps` comparison-set files (harness_fps_set.h); toml++ instrumented.
+vpsim_fuzzer(fuzz_fps_set toml_impl.cpp)
+target_link_libraries(fuzz_fps_set PRIVATE vpsim_fps_set)

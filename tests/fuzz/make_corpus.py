@@ -226,14 +226,30 @@ def seeds_hw_config():
         "\0memory.t_rc=12\0memory.t_ras = 8\0 memory.t_refi=200\0memory = {t_rfc = 20, return_depth = 1}")
 
 
+# ---------------------------------------------------------------- fps comparison sets
+
+
+def seeds_fps_set():
+    shutil.copy(os.path.join(root, "hwmodel", "presets", "fps", "default.toml"),
+                os.path.join(corpus, "fuzz_fps_set", "default.toml"))
+    # Every key once, relative files, a published figure by samples/s only.
+    put("fuzz_fps_set", "small.toml",
+        'volume = "builtin:sphere?n=8"\n'
+        'entries = [{ name = "a", hw = "vp500", hw_overrides = ["pipelines=2"], scene = ["view.width=8"] },\n'
+        '           { name = "b.x", hw = "presets/b.toml", volume = "v.nii", note = "n" }]\n'
+        '[[published]]\nentry = "a"\ndims = [8, 8, 8]\nsamples_per_s = 1e6\ntag = "R/I"\nsource = "s"\n')
+
+
 if __name__ == "__main__":
     if os.path.isdir(corpus):
         shutil.rmtree(corpus)
     os.makedirs(os.path.join(corpus, "fuzz_scene"))
     os.makedirs(os.path.join(corpus, "fuzz_hw_config"))
+    os.makedirs(os.path.join(corpus, "fuzz_fps_set"))
     seeds_nifti()
     seeds_nrrd()
     seeds_raw()
     seeds_spec()
     seeds_scene()
     seeds_hw_config()
+    seeds_fps_set()
