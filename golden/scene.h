@@ -52,7 +52,7 @@ struct Scene {
     int bits = 0;                                  // 0 = auto
     std::optional<std::array<double, 2>> window;   // source-value window; none = auto
     std::optional<Vec3d> spacing;                  // override of the file's spacing
-    double max_mib = 4096;                         // memory limit for voxels
+    double max_mib = 256;                          // memory limit for voxels (docs/volumes.md)
     bool operator==(const VolumeSection&) const = default;
   } volume;
 

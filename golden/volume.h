@@ -47,7 +47,7 @@ struct VolumeLoadOptions {
   std::optional<std::array<double, 2>> window;   // source values mapped to [0, max]
   std::optional<std::array<double, 3>> spacing;  // overrides the file's spacing
   std::optional<RawLayout> raw;                  // for headerless files
-  uint64_t max_bytes = uint64_t(4) << 30;        // memory limit for the voxel array
+  uint64_t max_bytes = uint64_t(256) << 20;      // memory limit for the voxel array (docs/volumes.md)
 };
 
 // Loads a volume from a spec: a file path (.nii, .nii.gz, .nrrd, .nhdr, .raw),

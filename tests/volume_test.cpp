@@ -785,7 +785,7 @@ TEST_F(VolumeFiles, HugeDimsRefusedBeforeReading) {
   write_vector(p, std::vector<uint8_t>(8));
   // 2^31-1 cubed overflows 64 bits: checked, not wrapped.
   expect_input_error(p + "?dims=2147483647x2147483647x2147483647", "tiny.bin", "more than 2^64");
-  expect_input_error(p + "?dims=100000x100000x100000", "tiny.bin", "over the limit of 4294967296 bytes");
+  expect_input_error(p + "?dims=100000x100000x100000", "tiny.bin", "over the limit of 268435456 bytes");
   NiftiFile huge;
   huge.dims = {32767, 32767, 32767, 1, 1, 1, 1};
   write_nifti_by_hand(path("huge.nii"), huge, 1);
