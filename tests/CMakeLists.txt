@@ -52,3 +52,8 @@ add_dependencies(traces_test vpsim)
 add_test(NAME random_runs COMMAND ${PROJECT_SOURCE_DIR}/tools/random_runs --runs 20 --seed 1
                                   --vpsim $<TARGET_FILE:vpsim>)
 set_tests_properties(random_runs PROPERTIES TIMEOUT 900)
+
+# The input side of docs/reliability.md: guarded files, memory, quoting, chatter.
+vpsim_test(inputs_test)
+target_link_libraries(inputs_test PRIVATE vpsim_hwmodel vpsim_outputs vpsim_fps_set vpsim_nifti ZLIB::ZLIB)
+add_dependencies(inputs_test vpsim)

@@ -11,6 +11,7 @@
 
 #include "golden/builtin.h"
 #include "golden/frame.h"
+#include "golden/quote.h"
 #include "golden/raycaster.h"
 #include "golden/scene.h"
 #include "hwmodel/chip.h"
@@ -159,11 +160,11 @@ TEST(HwConfigText, OverridesThatAreNotTomlAreConfigErrorsNamingThem) {
                               ".pipelines=4", "memory..t_cl=3", "memory.=3", "#x=1", "\"pipelines\"=4",
                               "memory.layout=x\"\"\"y", "memory.layout=\"\"\"\"\"\"\"", "pipelines=4\\"}) {
     const std::string msg = config_error_of("", {o});
-    EXPECT_NE(msg.find("override \"" + o + "\""), std::string::npos) << o << ": " << msg;
+    EXPECT_NE(msg.find("override \"" + quote_input(o) + "\""), std::string::npos) << o << ": " << msg;  // escaped
   }
   EXPECT_EQ(config_error_of("", {"pipelines"}), "override \"pipelines\": expected key=value");
   EXPECT_EQ(config_error_of("", {"memory..t_cl=3"}), "override \"memory..t_cl=3\": empty key or key part before '='");
-  EXPECT_NE(config_error_of("", {"memory.layout=\xff"}).find("memory.layout: override \"memory.layout=\xff\": the value is "
+  EXPECT_NE(config_error_of("", {"memory.layout=\xff"}).find("memory.layout: override \"memory.layout=\\xff\": the value is "
                                                              "not valid UTF-8"),
             std::string::npos);
 }

@@ -38,6 +38,8 @@
 #include "golden/volume.h"
 #include "golden/warp.h"
 #include "tests/command_util.h"
+#include "tests/input_error.h"
+#include "tests/nifti_header.h"
 
 namespace {
 
@@ -83,19 +85,9 @@ using vpsim::test::slurp;
 // extension, then `data` (possibly none, for headers whose data would not fit).
 void write_nifti1(const std::string& path, std::array<int, 3> dims, int datatype, int bitpix, const void* data,
                   size_t bytes, float slope = 0, float inter = 0) {
-  nifti_1_header h;
-  std::memset(&h, 0, sizeof h);
-  h.sizeof_hdr = 348;
-  h.dim[0] = 3;
-  for (int i = 0; i < 3; ++i) h.dim[i + 1] = short(dims[size_t(i)]);
-  for (int i = 4; i < 8; ++i) h.dim[i] = 1;
-  h.datatype = short(datatype);
-  h.bitpix = short(bitpix);
-  for (int i = 0; i < 8; ++i) h.pixdim[i] = 1;
-  h.vox_offset = 352;
+  nifti_1_header h = vpsim::test::plain_nifti1_header(dims, datatype, bitpix);
   h.scl_slope = slope;
   h.scl_inter = inter;
-  std::memcpy(h.magic, "n+1", 4);
   std::vector<char> out(reinterpret_cast<const char*>(&h), reinterpret_cast<const char*>(&h) + sizeof h);
   out.resize(352, 0);
   if (data) out.insert(out.end(), static_cast<const char*>(data), static_cast<const char*>(data) + bytes);
@@ -114,20 +106,7 @@ long own_max_rss_kb() {
   return usage.ru_maxrss;
 }
 
-// The message of the InputError `f` throws; fails the test if it throws
-// anything else or nothing.
-std::string input_error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << "not an InputError: " << e.what();
-    return "";
-  }
-  ADD_FAILURE() << "no error";
-  return "";
-}
+using vpsim::test::input_error_of;
 
 void expect_input_error(const std::function<void()>& f, const std::vector<std::string>& named,
                         const std::string& what) {
@@ -220,7 +199,7 @@ TEST_F(LimitsFiles, HugeVolumesFailFastWithoutAllocatingInProcess) {
                                   path("huge.nrrd"), std::string("builtin:sphere?n=100000"),
                                   std::string("builtin:marschner-lobb?n=2000"),
                                   std::string("builtin:noise?dims=2000000000x2000000000x2")})
-    expect_input_error([&] { load_volume(spec); }, {spec, "over the limit of 4294967296 bytes", "(max_bytes)"}, spec);
+    expect_input_error([&] { load_volume(spec); }, {spec, "over the limit of 268435456 bytes", "(max_bytes)"}, spec);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_LT(seconds, 10.0);
   EXPECT_LT(own_max_rss_kb() - before, 64 * 1024) << "kB of peak RSS grew while refusing";
