@@ -192,7 +192,9 @@ FpsSet load_set(const std::string& set) {
     text = read_input_file(path, path, kMaxTextFileBytes, "set files");
   } catch (const InputError& e) {
     const bool missing = std::string_view(e.what()).ends_with("file not found");
-    fail_input(std::string("--set: ") + e.what() + (missing ? " (a set name from hwmodel/presets/fps/ or a TOML file)" : ""));
+    // "--set NAME: PATH: problem", or "--set PATH: problem" when NAME is the path.
+    fail_input("--set " + (path == set ? std::string() : quote_input(set) + ": ") + e.what() +
+               (missing ? " (a set name from hwmodel/presets/fps/ or a TOML file)" : ""));
   }
   return parse_set(text, set, path);
 }
