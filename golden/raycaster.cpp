@@ -14,6 +14,7 @@
 #include <optional>
 
 #include "errors.h"
+#include "memory_error.h"
 #include "sample_ops.h"
 
 namespace vpsim {
@@ -36,7 +37,8 @@ class PaddedVolume {
     sj_ = wi;
     st_ = wi * wj;
     origin_ = kMargin * (1 + sj_ + st_);
-    data_.resize(size_t(wi * wj * wk));
+    const size_t n = size_t(wi * wj * wk);
+    allocating("the renderer's padded copy of the volume", n * sizeof(uint16_t), [&] { data_.resize(n); });
     tbb::parallel_for(int64_t(0), wk, [&](int64_t t) {
       const int ct = std::clamp(int(t) - kMargin, 0, nk - 1);
       for (int64_t j = 0; j < wj; ++j) {
