@@ -105,10 +105,12 @@ StoredHeader stored_header(const std::string& spec, const std::string& path, uin
     fail_volume(spec, "bad NIfTI header: vox_offset = " + std::to_string(off) +
                           " (the extensions before the data would exceed the memory budget of " +
                           std::to_string(max_bytes) + " bytes)");
-  if (!sample_type(out.datatype))
-    fail_volume(spec, std::string("unsupported NIfTI data type ") + std::to_string(out.datatype) + " (" +
-                          nifti_datatype_string(out.datatype) +
+  if (!sample_type(out.datatype)) {
+    const std::string name = nifti_datatype_string(out.datatype);  // "**ILLEGAL**" for no NIfTI type
+    fail_volume(spec, "unsupported NIfTI data type " + std::to_string(out.datatype) + " (" +
+                          (name.rfind("**", 0) == 0 ? std::string("not a NIfTI data type") : name) +
                           "; supported: uint8 int8 uint16 int16 uint32 int32 float32 float64)");
+  }
   return out;
 }
 

@@ -294,7 +294,8 @@ TEST_F(Inputs, ALongPathIsShortenedInTheMiddle) {
 
 TEST_F(Inputs, LibraryMessagesStayOffStderr) {
   write("badtype.nii", nifti1([](nifti_1_header& h) { h.datatype = 9999; }));
-  const std::string nifti = expect_exit2({"info", path("badtype.nii")}, {"unsupported NIfTI data type 9999"});
+  const std::string nifti = expect_exit2({"info", path("badtype.nii")},
+                                          {"unsupported NIfTI data type 9999 (not a NIfTI data type"});
   EXPECT_EQ(nifti.find("** ERROR"), std::string::npos) << nifti;
   write("ihdr.png", png(2, 2, 3));  // bit depth 3: "Invalid IHDR data"
   write("small.png", png(2, 2, 8));
