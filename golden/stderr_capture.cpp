@@ -6,10 +6,24 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <mutex>
 
 namespace vpsim {
+namespace {
+
+// fd 2 is one per process: two captures at once in two threads would save
+// and restore each other's redirection. Recursive: a capture inside another
+// (same thread) saves the outer one's file and restores it, as it should.
+std::recursive_mutex& capture_mutex() {
+  static std::recursive_mutex m;
+  return m;
+}
+
+}  // namespace
 
 StderrCapture::StderrCapture() {
+  capture_mutex().lock();
+  locked_ = true;
   std::fflush(stderr);
   file_ = memfd_create("vpsim-stderr", MFD_CLOEXEC);
   if (file_ < 0) return;
@@ -22,7 +36,11 @@ StderrCapture::StderrCapture() {
 }
 
 std::string StderrCapture::finish() {
-  if (file_ < 0) return "";
+  if (file_ < 0) {
+    if (locked_) capture_mutex().unlock();
+    locked_ = false;
+    return "";
+  }
   std::fflush(stderr);
   dup2(saved_, 2);
   close(saved_);
@@ -32,6 +50,8 @@ std::string StderrCapture::finish() {
   saved_ = file_ = -1;
   text.resize(n > 0 ? size_t(n) : 0);
   while (!text.empty() && (text.back() == '\n' || text.back() == ' ' || text.back() == '\r')) text.pop_back();
+  capture_mutex().unlock();
+  locked_ = false;
   return text;
 }
 

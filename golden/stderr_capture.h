@@ -6,8 +6,7 @@
 // library call file descriptor 2 is pointed at an anonymous in-memory file,
 // and what the library wrote is returned (for an error message that wants
 // it) or dropped. While a capture is active anything any thread writes to
-// fd 2 is captured: captures are only used around loading, before the
-// threads of a render exist.
+// fd 2 is captured; captures in two threads take turns (one lock).
 #pragma once
 
 #include <string>
@@ -27,6 +26,7 @@ class StderrCapture {
 
  private:
   int saved_ = -1, file_ = -1;
+  bool locked_ = false;
 };
 
 }  // namespace vpsim
