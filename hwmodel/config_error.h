@@ -13,7 +13,7 @@ namespace vpsim::hw {
 
 struct ConfigError : InputError {
   ConfigError(std::string key, const std::string& problem)
-      : InputError(quote_input(key) + ": " + problem), key_(std::move(key)) {}
+      : InputError(quote_input(key, 100) + ": " + problem), key_(std::move(key)) {}  // 100: an override_label is not cut twice
   const std::string& key() const { return key_; }
 
  private:
