@@ -705,7 +705,7 @@ TEST_F(VolumeFiles, UnreadableFile) {
   write_vector(p, std::vector<uint8_t>(8));
   fs::permissions(p, fs::perms::none);
   if (std::ifstream(p).good()) GTEST_SKIP() << "running with privileges that ignore file permissions";
-  expect_input_error(p, "locked_2x2x2_uint8.raw", "cannot be opened");
+  expect_input_error(p, "locked_2x2x2_uint8.raw", "permission denied");
 }
 
 TEST_F(VolumeFiles, GarbageHeaders) {
