@@ -1,11 +1,14 @@
 // Headerless raw volumes: x fastest, layout from the Open SciVis file name
 // (name_WxHxD_type.raw) or given explicitly (dims=, type=, endian=, offset=).
+#include <unistd.h>
+
 #include <algorithm>
 #include <bit>
 #include <cctype>
+#include <cerrno>
 #include <filesystem>
-#include <fstream>
 
+#include "golden/input_file.h"
 #include "golden/memory_error.h"
 #include "golden/volume_readers.h"
 
@@ -56,9 +59,9 @@ Volume read_raw(const std::string& spec, const std::string& path, const VolumeLo
   // Exact size: a mismatch almost always means wrong dims, type or offset.
   uint64_t count = uint64_t(dims[0]) * uint64_t(dims[1]) * uint64_t(dims[2]);  // bounded by check_dims
   std::optional<uint64_t> data_bytes = checked_mul(count, type_size(*type));
-  std::error_code ec;
-  uint64_t actual = std::filesystem::file_size(path, ec);
-  if (ec) fail_volume(spec, "cannot read the size of the file: " + ec.message());
+  // The file as checked (load_volume checked it by name; this is the open that is read).
+  InputFile file(path, spec, UINT64_MAX, "volume files");
+  const uint64_t actual = file.size();
   if (!data_bytes || *data_bytes > UINT64_MAX - raw.header_bytes || raw.header_bytes + *data_bytes != actual) {
     std::string expected = data_bytes && *data_bytes <= UINT64_MAX - raw.header_bytes
                                ? std::to_string(raw.header_bytes + *data_bytes)
@@ -71,11 +74,15 @@ Volume read_raw(const std::string& spec, const std::string& path, const VolumeLo
 
   std::vector<unsigned char> bytes = allocating("the " + std::to_string(*data_bytes) + "-byte raw data", *data_bytes,
                                                 [&] { return std::vector<unsigned char>(*data_bytes); });
-  std::ifstream in(path, std::ios::binary);
-  in.seekg(std::streamoff(raw.header_bytes));
-  in.read(reinterpret_cast<char*>(bytes.data()), std::streamsize(bytes.size()));
-  if (!in || uint64_t(in.gcount()) != *data_bytes)
-    fail_volume(spec, "read only " + std::to_string(in.gcount()) + " of " + std::to_string(*data_bytes) + " data bytes");
+  uint64_t got = 0;
+  while (got < *data_bytes) {
+    const ssize_t n = ::pread(file.fd(), bytes.data() + got, size_t(*data_bytes - got), off_t(raw.header_bytes + got));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    got += uint64_t(n);
+  }
+  if (got != *data_bytes)
+    fail_volume(spec, "read only " + std::to_string(got) + " of " + std::to_string(*data_bytes) + " data bytes");
   to_host_order(bytes, type_size(*type), raw.big_endian);
 
   Samples samples{*type, bytes.data()};
