@@ -57,6 +57,11 @@ add_test(NAME random_runs COMMAND ${PROJECT_SOURCE_DIR}/tools/random_runs --runs
                                   --vpsim $<TARGET_FILE:vpsim>)
 set_tests_properties(random_runs PROPERTIES TIMEOUT 900)
 
+# The input side of docs/reliability.md: guarded files, memory, quoting, chatter.
+vpsim_test(inputs_test)
+target_link_libraries(inputs_test PRIVATE vpsim_hwmodel vpsim_outputs vpsim_fps_set vpsim_nifti ZLIB::ZLIB)
+add_dependencies(inputs_test vpsim)
+
 # The mutation list of tools/mutate still matches the sources (each mutation's
 # text found exactly once); the mutation run itself is docs/reliability.md's.
 add_test(NAME mutation_list COMMAND ${PROJECT_SOURCE_DIR}/tools/mutate --check)
