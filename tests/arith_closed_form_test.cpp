@@ -168,6 +168,34 @@ TEST(ArithClosedForm, PhongSeveralLightsEveryCase) {
   EXPECT_EQ(behind.b, float(c[2] * double(s.material.ambient)));
 }
 
+// The specular gate R·L > 0 where the highlight is faint: at exponent 1 a light
+// with R·L = 0.03 adds 0.03·ks·α·c, which a gate moved to R·L > 0.05 would
+// drop (at exponent 5.5 such a light adds ~1e-8, below every tolerance: the
+// mutation check found the gate untested there). R·L exactly 0 adds nothing.
+TEST(ArithClosedForm, PhongSpecularGateAtLowExponent) {
+  const PhongScene s = phong_scene(kPhongGradient);
+  const V3 g = to_d(s.gradient), v = to_d(s.view);
+  const V3 n = (-1.0 / std::sqrt(dot(g, g))) * g;
+  const V3 r = 2.0 * dot(n, v) * n - v;
+  const V3 side = normalize(cross(n, r));  // perpendicular to R and to n
+  arith::Material m = s.material;
+  m.exponent = 1.0f;
+  for (double rl : {0.03, 0.004}) {
+    SCOPED_TRACE(testing::Message() << "R.L " << rl);
+    // A unit L with R·L = rl: along R by rl, the rest perpendicular to R.
+    const V3 perp = normalize(side + 0.5 * n - dot(side + 0.5 * n, r) * r);
+    const V3 l = rl * r + std::sqrt(1 - rl * rl) * perp;
+    const std::vector<arith::ShadingLight> one{{to_f(l), {0.8f, 0.55f, 0.35f}}};
+    ASSERT_GT(dot(n, to_d(one[0].direction)), 0.1);  // in front of the surface: diffuse and specular
+    const double got_rl = dot(to_d(arith::Vec3f{float(r.x), float(r.y), float(r.z)}), to_d(one[0].direction));
+    ASSERT_GT(got_rl, 0.5 * rl);
+    const Rgba got = arith::shade_phong(s.colour, s.gradient, one.data(), 1, m, s.view, {});
+    expect_rgba_within(got, phong_ref(to_d(s.colour), s.gradient, one, m, s.view, 1, 1), kPhongTol);
+    // The specular part alone is well above the tolerance.
+    EXPECT_GT(double(m.specular) * s.colour.a * rl * 0.35 * 0.5, 50 * kPhongTol);
+  }
+}
+
 TEST(ArithClosedForm, PhongTinyGradientCutoff) {
   // |unit|² = 0.2304 + 0.36 + 0.4096 = 1 exactly, so g² = t²; t² 0.2 % either
   // side of 1e-12, far beyond the float rounding of g².
