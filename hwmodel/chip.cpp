@@ -185,26 +185,7 @@ ChipResult run(const HwConfig& config, const FrameSetup& frame, const Volume& vo
   shader.activity.register_stats(stats, "shading");
   compositor.activity.register_stats(stats, "compositing");
   stats.add_counter("shading.lut_reads", "lookups", "classification table reads", &shader.lut_reads);
-  stats.add_counter("compositing.composites", "samples", "samples composited into ray states",
-                    &compositor.composites);
-  stats.add_counter("compositing.move_waits", "cycles",
-                    "cycles a group waited for the mover (a ray leaving its entry, or coming back from the section "
-                    "memory)",
-                    &compositor.move_waits);
-  stats.add_counter("compositing.moves", "rays",
-                    "rays moved out of or into the compositing buffer (finished, to or from the section memory)",
-                    &compositor.moves);
-  stats.add_counter("compositing.pixels_written", "pixels", "finished rays written to the base-plane memory",
-                    &compositor.pixels_written);
-  stats.add_counter("section_memory.writes", "ray states", "ray states written at a section's far edge",
-                    &compositor.spilled);
-  stats.add_counter("section_memory.reads", "ray states", "ray states read back by the next section",
-                    &compositor.filled);
-  stats.add_counter("section_memory.peak_states", "ray states", "most ray states held in the section memory",
-                    &compositor.section_memory_peak);
-  stats.add_counter("section_memory.needed_states", "ray states",
-                    "what the frame needs the section memory to hold (from the geometry)",
-                    &compositor.section_memory_needed);
+  compositor.register_stats(stats);
   registry.add_unit("sequencer", [&] { return std::string(sequencer.done() ? "done" : "running"); });
   registry.add_unit("loader", [&] { return std::string(loader.done() ? "done" : "loading"); });
 

@@ -3,6 +3,7 @@
 // accessors, between cycles.
 #include <algorithm>
 
+#include "golden/errors.h"
 #include "hwmodel/chip_parts.h"
 #include "hwmodel/cycle_bound.h"
 
@@ -32,8 +33,10 @@ void add_activity(sim::ProbeSet& s, const std::string& unit, const Activity& a) 
   s.add_increase(unit + ".stalled", 1, "injected random stall", [&a] { return a.stalled; }, kActivity);
 }
 
+// A FIFO's signals, named from the FIFO: "<fifo>.count", ".valid", ".ready".
 template <class T>
-void add_fifo(sim::ProbeSet& s, const sim::Fifo<T>& f, const std::string& name, double rate = kFifo) {
+void add_fifo(sim::ProbeSet& s, const sim::Fifo<T>& f, double rate = kFifo) {
+  const std::string& name = f.name();
   s.add_level(name + ".count", bits_for(f.capacity()), "entries held", [&f] { return uint64_t(f.size()); }, rate);
   s.add_level(name + ".valid", 1, "holds an entry: the consumer may take it next cycle",
               [&f] { return uint64_t(!f.empty()); }, rate);
@@ -43,7 +46,8 @@ void add_fifo(sim::ProbeSet& s, const sim::Fifo<T>& f, const std::string& name, 
 
 // The position of the oldest group a FIFO holds (the one its consumer takes next).
 template <class G>
-void add_head(sim::ProbeSet& s, const sim::Fifo<G>& f, const std::string& name, const Widths& w) {
+void add_head(sim::ProbeSet& s, const sim::Fifo<G>& f, const Widths& w) {
+  const std::string& name = f.name();
   s.add_signed(name + ".plane", w.plane, "plane of the oldest group held (-1: empty)",
                [&f] { return f.peek() ? int64_t(f.peek()->pos.plane) : -1; }, kPerPlane);
   s.add_signed(name + ".beam", w.beam, "beam j of the oldest group held (-1 is the halo beam)",
@@ -88,12 +92,26 @@ std::function<uint64_t()> slots_used(const SliceLoader& ld) {
   return [&ld] { return uint64_t(ld.entries_allocated() - std::min(ld.entries_allocated(), ld.entries_released())); };
 }
 
-void add_memory_counters(ChipProbes& cp, const SliceMemory& slices, const SliceLoader& loader) {
-  cp.slice_reads = [&slices] {
-    return uint64_t(slices.pipelines()) * slices.banks().reads();  // a row read reads every bank
+// Named as their stats; "slices.reads" is the sum of the banks' "slices.bank<q>.reads".
+void add_memory_counters(ChipProbes& cp, const SliceMemory& slices, const SliceLoader& loader,
+                         const VoxelMemory& mem) {
+  const std::string& m = mem.name();
+  auto total = [&mem](uint64_t VoxelMemory::Counters::*field) { return [&mem, field] { return mem.totals().*field; }; };
+  using N = VoxelMemory::Counters;
+  cp.counters = {
+      {m + ".bursts", "bursts", total(&N::bursts)},
+      {m + ".bytes", "bytes", [&mem] { return mem.bytes_read(); }},
+      {m + ".row_hits", "bursts", total(&N::row_hits)},
+      {m + ".row_misses", "bursts", total(&N::row_misses)},
+      {m + ".activates", "commands", total(&N::activates)},
+      {m + ".precharges", "commands", total(&N::precharges)},
+      {m + ".refreshes", "commands", total(&N::refreshes)},
+      {"loader.bursts_requested", "bursts", [&loader] { return loader.requested_bursts(); }},
+      // a row read reads every bank
+      {slices.banks().name() + ".reads", "voxels",
+       [&slices] { return uint64_t(slices.pipelines()) * slices.banks().reads(); }},
+      {"loader.slice_writes", "voxels", [&loader] { return loader.voxel_writes(); }},
   };
-  cp.slice_writes = [&loader] { return loader.voxel_writes(); };
-  cp.bursts_requested = [&loader] { return loader.requested_bursts(); };
 }
 
 // The slice memories, the loader and the voxel memory.
@@ -119,16 +137,16 @@ void add_memory_signals(sim::ProbeSet& s, const SliceMemory& slices, const Slice
               [&ld] { return uint64_t(ld.write_buffer()); }, kMemory);
   s.add_level("loader.request_queue", bits_for(2 * uint64_t(mem.mapper().bursts())), "bursts queued, not yet requested",
               [&ld] { return uint64_t(ld.queued_bursts()); }, kMemory);
-  s.add_increase("loader.request", 1, "a burst request issued this cycle", [&ld] { return ld.requested_bursts(); },
+  s.add_increase("loader.bursts_requested", 1, "a burst request issued this cycle", [&ld] { return ld.requested_bursts(); },
                  kMemory);
   // ---- the voxel memory
-  add_fifo(s, mem.response_fifo(), "voxmem.responses", kMemory);
+  add_fifo(s, mem.response_fifo(), kMemory);
   const unsigned per_tick = unsigned((mc.mem_ratio() + mc.pipe_ratio() - 1) / mc.pipe_ratio());
   const unsigned cmd_bits = bits_for(per_tick);
   for (unsigned m = 0; m < mem.modules(); ++m) {
-    const std::string n = "voxmem.m" + std::to_string(m);
+    const std::string n = mem.name() + ".m" + std::to_string(m);
     const VoxelMemory::Counters& k = mem.counters(m);
-    add_fifo(s, mem.request_fifo(m), n + ".requests", kMemory);
+    add_fifo(s, mem.request_fifo(m), kMemory);
     s.add_level(n + ".queued", bits_for(mc.queue_depth), "requests in the controller's queue",
                 [&mem, m] { return uint64_t(mem.queued(m)); }, kMemory);
     s.add_level(n + ".in_flight", bits_for(mc.return_depth), "READs issued, data not yet delivered",
@@ -136,12 +154,12 @@ void add_memory_signals(sim::ProbeSet& s, const SliceMemory& slices, const Slice
     s.add_level(n + ".refresh_due", 8, "REFRESHes owed",
                 [&mem, m] { return uint64_t(std::min(255u, mem.refresh_due(m))); }, kBank);
     s.add_increase(n + ".busy", 1, "a request queued or in flight", [&k] { return k.busy; }, kActivity);
-    s.add_increase(n + ".act", cmd_bits, "ACTIVATE commands this pipeline cycle", [&k] { return k.activates; }, kBank);
-    s.add_increase(n + ".read", cmd_bits, "READ commands this pipeline cycle",
+    s.add_increase(n + ".activates", cmd_bits, "ACTIVATE commands this pipeline cycle", [&k] { return k.activates; }, kBank);
+    s.add_increase(n + ".reads", cmd_bits, "READ commands this pipeline cycle (row hits + row misses)",
                    [&k] { return k.row_hits + k.row_misses; }, kMemory);
-    s.add_increase(n + ".pre", cmd_bits, "PRECHARGE commands this pipeline cycle", [&k] { return k.precharges; },
+    s.add_increase(n + ".precharges", cmd_bits, "PRECHARGE commands this pipeline cycle", [&k] { return k.precharges; },
                    kBank);
-    s.add_increase(n + ".ref", cmd_bits, "REFRESH commands this pipeline cycle", [&k] { return k.refreshes; }, kBank);
+    s.add_increase(n + ".refreshes", cmd_bits, "REFRESH commands this pipeline cycle", [&k] { return k.refreshes; }, kBank);
     for (unsigned b = 0; b < mc.banks; ++b) {
       const std::string bn = n + ".bank" + std::to_string(b);
       s.add_level(bn + ".open", 1, "a row is open (activated)",
@@ -152,22 +170,28 @@ void add_memory_signals(sim::ProbeSet& s, const SliceMemory& slices, const Slice
   }
 }
 
-// A FIFO's fill, for timelines.
+// A FIFO's fill, for timelines: its signal "<fifo>.count".
 template <class T>
-void add_fifo_buffer(ChipProbes& cp, const sim::Fifo<T>& f, const std::string& name) {
-  cp.buffers.push_back({name, f.capacity(), [&f] { return uint64_t(f.size()); }});
+void add_fifo_buffer(ChipProbes& cp, const sim::Fifo<T>& f) {
+  cp.buffers.push_back({f.name() + ".count", f.capacity(), [&f] { return uint64_t(f.size()); }});
 }
 
 // The memory side's buffers for timelines, after the pipelines' links.
 void add_memory_buffers(ChipProbes& cp, const SliceMemory& slices, const SliceLoader& ld, const VoxelMemory& mem) {
-  cp.buffers.push_back({"slices.slots_used", uint64_t(slices.slots()), slots_used(ld)});
-  cp.buffers.push_back({"loader.write_buffer", 64, [&ld] { return uint64_t(ld.write_buffer()); }});
-  add_fifo_buffer(cp, mem.response_fifo(), "voxmem.responses");
-  for (unsigned m = 0; m < mem.modules(); ++m)
-    add_fifo_buffer(cp, mem.request_fifo(m), "voxmem.m" + std::to_string(m) + ".requests");
+  cp.buffers.push_back({"loader.slots_used", uint64_t(slices.slots()), slots_used(ld)});
+  cp.buffers.push_back({"loader.write_buffer", SliceLoader::kWriteBuffer, [&ld] { return uint64_t(ld.write_buffer()); }});
+  add_fifo_buffer(cp, mem.response_fifo());
+  for (unsigned m = 0; m < mem.modules(); ++m) add_fifo_buffer(cp, mem.request_fifo(m));
 }
 
 }  // namespace
+
+const CounterTrace& ChipProbes::counter(const std::string& name) const {
+  for (const CounterTrace& c : counters)
+    if (c.name == name) return c;
+  VPSIM_CHECK(!"a counter of ChipProbes::counters");
+  return counters.front();
+}
 
 template <int P, bool C>
 std::unique_ptr<ChipProbes> make_chip_probes(const ChipParts<P, C>& c) {
@@ -177,7 +201,6 @@ std::unique_ptr<ChipProbes> make_chip_probes(const ChipParts<P, C>& c) {
   const FrameSetup& f = c.frame;
   const VoxelMemory& mem = c.memory;
 
-  cp.memory = &mem;
   cp.clock_mhz = c.config.clock_mhz();
   cp.pipelines = P;
   cp.planes = f.planes;
@@ -187,8 +210,8 @@ std::unique_ptr<ChipProbes> make_chip_probes(const ChipParts<P, C>& c) {
   cp.section = [&q = c.sequencer] { return q.section(); };
   cp.planes_issued = [&q = c.sequencer] { return q.planes_read(); };
   cp.estimated_cycles = cycle_bound(c.config, f);
-  add_memory_counters(cp, c.slices, c.loader);
-  cp.samples = [&k = c.compositor] { return k.samples; };
+  add_memory_counters(cp, c.slices, c.loader, mem);
+  cp.counters.push_back({"samples", "samples", [&k = c.compositor] { return k.samples; }});  // the summary's
 
   // ---- the chip and the interpolation module's sequencer
   const int ni = f.pdims[0], groups = c.slices.groups_per_beam();
@@ -213,30 +236,30 @@ std::unique_ptr<ChipProbes> make_chip_probes(const ChipParts<P, C>& c) {
   s.add_level("interp.sequencer.planes_done", bits_for(uint64_t(f.planes) * uint64_t(cp.sections)),
               "planes issued completely, over all sections", [&seq] { return uint64_t(seq.planes_read()); },
               kPerPlane);
-  add_fifo(s, c.columns, "link.columns");
-  add_head(s, c.columns, "link.columns", w);
+  add_fifo(s, c.columns);
+  add_head(s, c.columns, w);
   add_activity(s, "interp.lerp_i", c.interp_i.activity);
-  add_fifo(s, c.lerped, "link.lerped_i");
-  add_head(s, c.lerped, "link.lerped_i", w);
+  add_fifo(s, c.lerped);
+  add_head(s, c.lerped, w);
   add_activity(s, "interp.lerp_jk", c.interp_jk.activity);
-  add_fifo(s, c.interp_jk.beam_fifo(), "interp.beam_fifo");
-  add_head(s, c.interp_jk.beam_fifo(), "interp.beam_fifo", w);
-  add_fifo(s, c.samples, "link.samples");
-  add_head(s, c.samples, "link.samples", w);
+  add_fifo(s, c.interp_jk.beam_fifo());
+  add_head(s, c.interp_jk.beam_fifo(), w);
+  add_fifo(s, c.samples);
+  add_head(s, c.samples, w);
   // ---- gradient, shading, compositing
   add_activity(s, "gradient", c.gradient.activity);
-  add_fifo(s, c.gradient.beam1(), "gradient.beam_fifo1");
-  add_head(s, c.gradient.beam1(), "gradient.beam_fifo1", w);
-  add_fifo(s, c.gradient.beam2(), "gradient.beam_fifo2");
-  add_fifo(s, c.gradients, "link.gradients");
-  add_head(s, c.gradients, "link.gradients", w);
+  add_fifo(s, c.gradient.beam1());
+  add_head(s, c.gradient.beam1(), w);
+  add_fifo(s, c.gradient.beam2());
+  add_fifo(s, c.gradients);
+  add_head(s, c.gradients, w);
   add_activity(s, "shading", c.shader.activity);
-  add_fifo(s, c.shaded, "link.shaded");
-  add_head(s, c.shaded, "link.shaded", w);
+  add_fifo(s, c.shaded);
+  add_head(s, c.shaded, w);
   add_activity(s, "compositing", c.compositor.activity);
   s.add_level("compositing.flushing", 1, "finishing the last section's rays into the base-plane memory",
               [&k = c.compositor] { return uint64_t(k.finishing()); }, kPerPlane);
-  s.add_level("compositing.rays_flushed", bits_for(uint64_t(f.base_width) * uint64_t(f.base_height)),
+  s.add_total("compositing.pixels_written", bits_for(uint64_t(f.base_width) * uint64_t(f.base_height)),
               "rays finished into the base-plane memory", [&k = c.compositor] { return uint64_t(k.pixels_written); },
               kPerPlane);
   const auto& states = c.compositor.states();
@@ -261,27 +284,28 @@ std::unique_ptr<ChipProbes> make_chip_probes(const ChipParts<P, C>& c) {
     const ShadedGroup<P>* g = sh.pops() ? sh.entry(sh.pops() - 1) : nullptr;  // readable in the cycle of its pop
     return g ? g->pos.plane : -1;
   };
+  const auto on = [](const auto& fifo) { return "no usable group on " + fifo.name(); };
+  const auto full = [](const auto& fifo) { return fifo.name() + " full"; };
   cp.units = {
       {"interp.sequencer", &seq.activity, newest_plane(c.columns), "waiting for the plane's slices (voxels not on chip)",
-       "link.columns full"},
-      {"interp.lerp_i", &c.interp_i.activity, newest_plane(c.lerped), "no usable group on link.columns",
-       "link.lerped_i full"},
+       full(c.columns)},
+      {"interp.lerp_i", &c.interp_i.activity, newest_plane(c.lerped), on(c.columns), full(c.lerped)},
       // lerp_jk and gradient always push into their beam FIFO when they take a group
-      {"interp.lerp_jk", &c.interp_jk.activity, newest_plane(c.interp_jk.beam_fifo()), "no usable group on link.lerped_i",
-       "link.samples or the beam FIFO full (or the beam FIFO empty while draining)"},
-      {"gradient", &c.gradient.activity, newest_plane(c.gradient.beam1()), "no usable group on link.samples",
-       "link.gradients or a beam FIFO not ready"},
-      {"shading", &c.shader.activity, newest_plane(c.shaded), "no usable group on link.gradients", "link.shaded full"},
-      {"compositing", &c.compositor.activity, shaded_plane, "no usable group on link.shaded", "never"},
+      {"interp.lerp_jk", &c.interp_jk.activity, newest_plane(c.interp_jk.beam_fifo()), on(c.lerped),
+       c.samples.name() + " or the beam FIFO full (or the beam FIFO empty while draining)"},
+      {"gradient", &c.gradient.activity, newest_plane(c.gradient.beam1()), on(c.samples),
+       c.gradients.name() + " or a beam FIFO not ready"},
+      {"shading", &c.shader.activity, newest_plane(c.shaded), on(c.gradients), full(c.shaded)},
+      {"compositing", &c.compositor.activity, shaded_plane, on(c.shaded), "never"},
   };
-  add_fifo_buffer(cp, c.columns, "link.columns");
-  add_fifo_buffer(cp, c.lerped, "link.lerped_i");
-  add_fifo_buffer(cp, c.interp_jk.beam_fifo(), "interp.beam_fifo");
-  add_fifo_buffer(cp, c.samples, "link.samples");
-  add_fifo_buffer(cp, c.gradient.beam1(), "gradient.beam_fifo1");
-  add_fifo_buffer(cp, c.gradient.beam2(), "gradient.beam_fifo2");
-  add_fifo_buffer(cp, c.gradients, "link.gradients");
-  add_fifo_buffer(cp, c.shaded, "link.shaded");
+  add_fifo_buffer(cp, c.columns);
+  add_fifo_buffer(cp, c.lerped);
+  add_fifo_buffer(cp, c.interp_jk.beam_fifo());
+  add_fifo_buffer(cp, c.samples);
+  add_fifo_buffer(cp, c.gradient.beam1());
+  add_fifo_buffer(cp, c.gradient.beam2());
+  add_fifo_buffer(cp, c.gradients);
+  add_fifo_buffer(cp, c.shaded);
   add_memory_buffers(cp, c.slices, c.loader, mem);
   return out;
 }

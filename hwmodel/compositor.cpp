@@ -54,17 +54,40 @@ Compositor<P>::Compositor(const sim::Clock& clock, const FrameSetup& frame, cons
       held += rows * (out - back);
     }
   VPSIM_CHECK_EQ(held, 0);
-  section_memory_needed = uint64_t(peak);
-  if (config.section_memory_states && config.section_memory_states < section_memory_needed)
+  section_memory_needed_states = uint64_t(peak);
+  if (config.section_memory_states && config.section_memory_states < section_memory_needed_states)
     throw ConfigError("section_memory_states",
                       "the section memory holds " + std::to_string(config.section_memory_states) +
-                          " ray states; this frame needs " + std::to_string(section_memory_needed) +
-                          " (" + std::to_string(section_memory_needed * kStateBits / 8) + " bytes)");
-  section_memory_.resize(section_memory_needed);
+                          " ray states; this frame needs " + std::to_string(section_memory_needed_states) +
+                          " (" + std::to_string(section_memory_needed_states * kStateBits / 8) + " bytes)");
+  section_memory_.resize(section_memory_needed_states);
 }
 
 // The rays of plane `plane` in section `section`: the section's output columns
 // inside the volume, all beams 0 .. Nj-1, as base-plane coordinates.
+template <int P>
+void Compositor<P>::register_stats(sim::Stats& stats) const {
+  stats.add_counter("compositing.composites", "samples", "samples composited into ray states", &composites);
+  stats.add_counter("compositing.move_waits", "cycles",
+                    "cycles a group waited for the mover (a ray leaving its entry, or coming back from the section "
+                    "memory)",
+                    &move_waits);
+  stats.add_counter("compositing.moves", "rays",
+                    "rays moved out of or into the compositing buffer (finished, to or from the section memory)",
+                    &moves);
+  stats.add_counter("compositing.pixels_written", "pixels", "finished rays written to the base-plane memory",
+                    &pixels_written);
+  stats.add_counter("section_memory.writes", "ray states", "ray states written at a section's far edge",
+                    &section_memory_writes);
+  stats.add_counter("section_memory.reads", "ray states", "ray states read back by the next section",
+                    &section_memory_reads);
+  stats.add_counter("section_memory.peak_states", "ray states", "most ray states held in the section memory",
+                    &section_memory_peak_states);
+  stats.add_counter("section_memory.needed_states", "ray states",
+                    "what the frame needs the section memory to hold (from the geometry)",
+                    &section_memory_needed_states);
+}
+
 template <int P>
 typename Compositor<P>::Window Compositor<P>::window_of(int section, int plane) const {
   const Section& s = sections_[size_t(section)];
@@ -127,7 +150,7 @@ void Compositor<P>::move(int budget) {
       --section_held_;
       written_at_[s] = clock_.now;
       tags_[s] = t;
-      ++filled;
+      ++section_memory_reads;
     } else {
       const ops::RayState r = tags_[s] ? states_.read(s) : ops::RayState{};
       if (tags_[s]) {
@@ -136,10 +159,10 @@ void Compositor<P>::move(int budget) {
       }
       tags_[s] = 0;
       if (op.move == Move::Spill) {
-        section_memory_peak = std::max<uint64_t>(section_memory_peak, ++section_held_);
-        VPSIM_CHECK(section_memory_peak <= section_memory_needed);  // so the ring has room
+        section_memory_peak_states = std::max<uint64_t>(section_memory_peak_states, ++section_held_);
+        VPSIM_CHECK(section_memory_peak_states <= section_memory_needed_states);  // so the ring has room
         section_memory_[section_entry(section_held_ - 1)] = r;
-        ++spilled;
+        ++section_memory_writes;
       } else if (op.u >= 0 && op.u < base_.width && op.v >= 0 && op.v < base_.height) {
         base_.pixels[size_t(op.v) * size_t(base_.width) + size_t(op.u)] = ops::finish_ray(frame_, r);
         ++pixels_written;

@@ -57,10 +57,15 @@ class Compositor {
   uint64_t composites = 0, samples = 0;
   uint64_t move_waits = 0;          // cycles a group waited for the mover
   uint64_t moves = 0;               // rays moved (finished, to or from the section memory)
-  uint64_t spilled = 0, filled = 0;  // ray states to and from the section memory
-  uint64_t pixels_written = 0;       // finished rays into the base-plane memory
-  uint64_t section_memory_peak = 0;  // most states held in the section memory
-  uint64_t section_memory_needed = 0;  // the same, from the geometry before the run
+  // Named as their stats (register_stats): ray states to and from the section memory,
+  // finished rays into the base-plane memory, the most states the section memory held
+  // and the same from the geometry before the run.
+  uint64_t section_memory_writes = 0, section_memory_reads = 0;
+  uint64_t pixels_written = 0;
+  uint64_t section_memory_peak_states = 0, section_memory_needed_states = 0;
+  // Its counters as stats ("compositing.*", "section_memory.*"); the activity and
+  // the ray-state SRAM are registered beside the other units' and SRAMs.
+  void register_stats(sim::Stats& stats) const;
   std::optional<sim::StallInjector> stalls;
 
  private:
@@ -155,7 +160,7 @@ class Compositor {
   // mover's own writes set it; the lanes' only where the mover can meet them
   // (mark_written).
   std::vector<uint64_t> written_at_;
-  // Off chip, a FIFO: a ring of section_memory_needed states (the most it
+  // Off chip, a FIFO: a ring of section_memory_needed_states states (the most it
   // ever holds), so a frame's spills reuse its space.
   std::vector<ops::RayState> section_memory_;
   size_t section_head_ = 0, section_held_ = 0;  // the oldest state, and how many

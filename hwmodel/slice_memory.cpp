@@ -10,7 +10,6 @@
 namespace vpsim::hw {
 
 namespace {
-constexpr size_t kWriteBuffer = 64;  // entries of the de-skew write buffer
 
 // Voxels one burst spans along object axis a (within the volume): the mapper
 // packs aligned boxes of voxels into bursts (voxel_mapper.h), so this is the
@@ -301,7 +300,7 @@ void SliceLoader::register_stats(sim::Registry& registry) {
   s.add_counter("loader.bursts_reread", "bursts", "bursts read more than once (their voxels had no slot)", &reread_);
   s.add_counter("loader.bursts_section_edge", "bursts",
                 "bursts read again for the next section (they hold voxels of both)", &section_edge_);
-  s.add_counter("loader.write_buffer_peak", "writes", "most voxel writes waiting in the de-skew buffer",
+  s.add_counter("loader.write_buffer.peak_occupancy", "writes", "most voxel writes waiting in the de-skew buffer",
                 &peak_pending_);
   s.add_counter("loader.slice_writes", "voxels", "voxel writes into the slice memories, edge copies included",
                 &writes_);

@@ -107,6 +107,9 @@ class SliceLoader {
   int entries_allocated() const { return allocated_; }  // for traces
   int entries_released() const { return released_; }
   size_t write_buffer() const { return pending_end_ - pending_head_; }
+  // Entries of the de-skew write buffer: a response is taken only while fewer
+  // wait (one burst's writes may then pass it: write_buffer() can exceed it).
+  static constexpr size_t kWriteBuffer = 64;
   size_t queued_bursts() const { return queue_.size() - next_request_; }
   void register_stats(sim::Registry& registry);
 

@@ -8,7 +8,9 @@
 // Two kinds: a level is what the getter returns now (an occupancy, a row
 // address); an increase is how much a monotone counter grew in the cycle (the
 // unit's busy counter: 1 in a cycle it worked), so units need no extra state
-// for traces: their existing counters say what happened.
+// for traces: their existing counters say what happened. A total is a level
+// that is a monotone counter's value so far (rays finished). Increases and
+// totals are counters: each is named as its stat (docs/traces.md, "Names").
 #pragma once
 
 #include <cstdint>
@@ -22,13 +24,13 @@
 namespace vpsim::sim {
 
 struct Probe {
-  enum class Kind { Level, Increase };
+  enum class Kind { Level, Increase, Total };
   std::string name;
   unsigned width = 1;      // bits, 1 .. 64
   bool is_signed = false;  // two's complement of `width` bits (a beam index can be -1)
   Kind kind = Kind::Level;
   std::string description;
-  std::function<uint64_t()> read;  // Level: the value; Increase: the counter's total
+  std::function<uint64_t()> read;  // Level, Total: the value; Increase: the counter's total
   double rate = 0.1;  // expected changes per cycle: a hint for trace-size estimates only
 };
 
@@ -52,6 +54,11 @@ class ProbeSet {
                   double rate = 0.1) {
     add({std::move(name), width, true, Probe::Kind::Level, std::move(description),
          [r = std::move(read)] { return uint64_t(r()); }, rate});
+  }
+  // A counter shown as its total so far (sampled as a level).
+  void add_total(std::string name, unsigned width, std::string description, std::function<uint64_t()> total,
+                 double rate = 0.1) {
+    add({std::move(name), width, false, Probe::Kind::Total, std::move(description), std::move(total), rate});
   }
   void add_increase(std::string name, unsigned width, std::string description, std::function<uint64_t()> total,
                     double rate = 0.1) {

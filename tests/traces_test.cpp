@@ -129,12 +129,12 @@ TEST_F(Traces, VcdIsValidAndItsSignalsAddUpToTheStats) {
     }
   uint64_t reads = 0, acts = 0;
   for (int m = 0; m < 4; ++m) {
-    reads += test::integrate(f.changes.at("voxmem.m" + std::to_string(m) + ".read"), end, period);
-    acts += test::integrate(f.changes.at("voxmem.m" + std::to_string(m) + ".act"), end, period);
+    reads += test::integrate(f.changes.at("voxmem.m" + std::to_string(m) + ".reads"), end, period);
+    acts += test::integrate(f.changes.at("voxmem.m" + std::to_string(m) + ".activates"), end, period);
   }
   EXPECT_EQ(double(reads), r.stat("voxmem.row_hits") + r.stat("voxmem.row_misses"));
   EXPECT_EQ(double(acts), r.stat("voxmem.activates"));
-  EXPECT_EQ(double(test::integrate(f.changes.at("loader.request"), end, period)), r.stat("loader.bursts_requested"));
+  EXPECT_EQ(double(test::integrate(f.changes.at("loader.bursts_requested"), end, period)), r.stat("loader.bursts_requested"));
   // The GTKWave save file beside it shows only signals the VCD declares, by GTKWave's names.
   std::set<std::string> gtkwave_names;
   for (const auto& [id, v] : f.vars)
@@ -396,7 +396,7 @@ TEST_F(Traces, CsvHasUnitsAndItsRowsAddUpToTheFrame) {
       return size_t(it - columns.begin());
     };
     EXPECT_EQ(units[col("cycles")], "cycles");
-    EXPECT_EQ(units[col("bytes_read")], "bytes");
+    EXPECT_EQ(units[col("voxmem.bytes")], "bytes");
     const Volume vol = load_volume("builtin:marschner-lobb?dims=20x17x15&bits=12");
     const FrameSetup frame = make_frame(default_scene(), vol);
     ASSERT_EQ(rows.size(), size_t(frame.planes) * size_t(sections));  // planes x sections, in issue order
@@ -409,14 +409,21 @@ TEST_F(Traces, CsvHasUnitsAndItsRowsAddUpToTheFrame) {
       for (size_t k = 0; k < columns.size(); ++k) sum[columns[k]] += double(v[k]);
     }
     EXPECT_EQ(sum["cycles"], double(r.result.cycles));
-    EXPECT_EQ(sum["gradient_busy"], r.stat("gradient.busy"));
-    EXPECT_EQ(sum["interp_sequencer_starved"], r.stat("interp.sequencer.starved"));
-    EXPECT_EQ(sum["shading_stalled"], r.stat("shading.stalled"));
-    EXPECT_EQ(sum["bursts"], r.stat("voxmem.bursts"));
-    EXPECT_EQ(sum["bytes_read"], r.stat("voxmem.bytes"));
-    EXPECT_EQ(sum["row_hits"], r.stat("voxmem.row_hits"));
-    EXPECT_EQ(sum["samples"], double(r.result.samples));
-    EXPECT_EQ(sum["voxels_written"], r.stat("loader.slice_writes"));
+    // Every counted column adds up to the stat of its name (tests/trace_names_test
+    // holds the names; here the sums over the rows).
+    for (size_t k = col("cycles") + 1; k < columns.size(); ++k) {
+      const std::string& n = columns[k];
+      double want = 0;
+      if (n == "samples") want = double(r.result.samples);  // the summary's
+      else if (n == "slices.reads")  // the banks' reads, summed
+        for (const auto& e : r.result.stats)
+          want += e.name.rfind("slices.bank", 0) == 0 && e.name.size() > 6 &&
+                          e.name.compare(e.name.size() - 6, 6, ".reads") == 0
+                      ? e.value
+                      : 0;
+      else want = r.stat(n);
+      EXPECT_EQ(sum[n], want) << n;
+    }
   }
 }
 

@@ -1,31 +1,14 @@
 #include "traces/slice_csv.h"
 
-#include "hwmodel/voxel_memory/voxel_memory.h"
 #include "traces/trace_text.h"
 
 namespace vpsim {
 namespace {
 
 // The counted columns after section, plane, slice, start_cycle, cycles: per
-// unit four activity columns, then these, each with its unit.
-struct Column {
-  const char* name;
-  const char* unit;
-};
-constexpr Column kMemoryColumns[] = {
-    {"bursts", "bursts"},          {"bytes_read", "bytes"},        {"row_hits", "bursts"},
-    {"row_misses", "bursts"},      {"activates", "commands"},      {"precharges", "commands"},
-    {"refreshes", "commands"},     {"bursts_requested", "bursts"}, {"voxels_read", "voxels"},
-    {"voxels_written", "voxels"},  {"samples", "samples"},
-};
+// unit its four activity stats ("<unit>.busy", ...), then ChipProbes::counters,
+// each column named as its stat.
 const char* const kActivity[] = {"busy", "starved", "blocked", "stalled"};
-
-// "interp.lerp_i" -> "interp_lerp_i": column names without dots.
-std::string column_name(std::string unit) {
-  for (char& c : unit)
-    if (c == '.') c = '_';
-  return unit;
-}
 
 }  // namespace
 
@@ -38,11 +21,7 @@ std::vector<uint64_t> SliceCsvWriter::totals() const {
     const hw::Activity& a = *u.activity;
     t.insert(t.end(), {a.busy, a.starved, a.blocked, a.stalled});
   }
-  const hw::VoxelMemory& m = *probes_->memory;
-  const hw::VoxelMemory::Counters n = m.totals();
-  t.insert(t.end(), {n.bursts, n.bursts * m.config().burst_bytes(), n.row_hits, n.row_misses, n.activates,
-                     n.precharges, n.refreshes, probes_->bursts_requested(), probes_->slice_reads(),
-                     probes_->slice_writes(), probes_->samples()});
+  for (const hw::CounterTrace& c : probes_->counters) t.push_back(c.total());
   return t;
 }
 
@@ -61,20 +40,21 @@ void SliceCsvWriter::attach(const hw::ChipProbes& probes) {
        "previous plane's last group to the cycle it issued this plane's last group; the first row starts at cycle 0 "
        "(loading the first slices), the last runs to the end of the frame (drain and flush); the rows add up to the "
        "frame's cycles\n";
-  h += "# <unit>_busy/_starved/_blocked/_stalled: cycles the unit spent so within the row, whatever plane its "
-       "groups belonged to (starved: no usable input; blocked: output full; stalled: injected stall); bursts, "
-       "bytes_read, row_hits, row_misses: delivered by the voxel memory; voxels_read: slice-memory reads by the "
-       "sequencer; voxels_written: slice-memory writes by the loader (edge copies included); samples: samples "
-       "inside the volume that reached the compositor\n";
+  h += "# every column after cycles is the stat of its name in stats.json, counted within the row: <unit>.busy/"
+       ".starved/.blocked/.stalled: cycles the unit spent so, whatever plane its groups belonged to (starved: no "
+       "usable input; blocked: output full; stalled: injected stall); voxmem.*: delivered by the voxel memory and "
+       "its commands; slices.reads: slice-memory reads by the sequencer (the banks' slices.bank<q>.reads summed); "
+       "loader.slice_writes: slice-memory writes by the loader (edge copies included); samples: samples inside the "
+       "volume that reached the compositor (the summary's samples)\n";
   std::string names = "section,plane,slice,start_cycle,cycles", units = "index,index,index,cycle,cycles";
   for (const hw::UnitTrace& u : probes.units)
     for (const char* a : kActivity) {
-      names.append(",").append(column_name(u.name)).append("_").append(a);
+      names.append(",").append(u.name).append(".").append(a);
       units += ",cycles";
     }
-  for (const Column& c : kMemoryColumns) {
-    names += std::string(",") + c.name;
-    units += std::string(",") + c.unit;
+  for (const hw::CounterTrace& c : probes.counters) {
+    names += "," + c.name;
+    units += "," + c.unit;
   }
   h += "# units: " + units + "\n" + names + "\n";
   stream_.write(h);

@@ -2,7 +2,6 @@
 
 #include <nlohmann/json.hpp>
 
-#include "hwmodel/voxel_memory/voxel_memory.h"
 #include "traces/trace_text.h"
 
 namespace vpsim {
@@ -10,6 +9,11 @@ namespace {
 
 constexpr int kUnitsPid = 1, kCountersPid = 2, kSectionsTid = 1000;
 const char* const kStateName[] = {"idle", "busy", "starved", "blocked", "stalled"};
+// The counters of ChipProbes the memory tracks need, by their stat names
+// "voxmem.<leaf>": bytes first (the bandwidth), then the commands' (the series
+// of the counter named "voxmem").
+const char* const kMemory = "voxmem";
+const char* const kMemoryLeaves[] = {"bytes", "row_hits", "row_misses", "activates", "precharges", "refreshes"};
 
 std::string quoted(const std::string& s) { return nlohmann::json(s).dump(); }
 
@@ -44,13 +48,12 @@ void TimelineWriter::counter(const std::string& name, const char* key, double va
 }
 
 void TimelineWriter::memory_totals(uint64_t (&t)[6]) const {
-  const hw::VoxelMemory::Counters n = probes_->memory->totals();
-  const uint64_t v[6] = {n.bursts, n.row_hits, n.row_misses, n.activates, n.precharges, n.refreshes};
-  std::copy(v, v + 6, t);
+  for (size_t k = 0; k < 6; ++k) t[k] = mem_[k]->total();
 }
 
 void TimelineWriter::attach(const hw::ChipProbes& probes) {
   probes_ = &probes;
+  for (size_t k = 0; k < 6; ++k) mem_[k] = &probes.counter(std::string(kMemory) + "." + kMemoryLeaves[k]);
   us_per_cycle_ = 1.0 / probes.clock_mhz;
   const uint64_t window = options_.end != UINT64_MAX ? options_.end - options_.begin
                           : probes.estimated_cycles > options_.begin ? probes.estimated_cycles - options_.begin
@@ -173,26 +176,27 @@ void TimelineWriter::emit_counters(uint64_t end) {
   const double cycles = double(n);
   const uint64_t c = period_start_;
   for (size_t b = 0; b < fill_sum_.size(); ++b) {
-    counter("fill " + probes_->buffers[b].name, "entries", double(fill_sum_[b]) / cycles, c);
+    counter(probes_->buffers[b].name, "entries", double(fill_sum_[b]) / cycles, c);
     fill_sum_[b] = 0;
   }
   uint64_t t[6];
   memory_totals(t);
-  const double bytes = double(t[0] - mem_at_[0]) * probes_->memory->config().burst_bytes();
-  counter("voxmem bandwidth", "GB/s", bytes / cycles * probes_->clock_mhz / 1000, c);
+  const double bytes = double(t[0] - mem_at_[0]);
+  counter("voxmem.bandwidth_gbs", "GB/s", bytes / cycles * probes_->clock_mhz / 1000, c);
   const uint64_t hits = t[1] - mem_at_[1], reads = hits + t[2] - mem_at_[2];
-  if (reads) counter("voxmem row hits", "fraction", double(hits) / double(reads), c);
+  if (reads) counter("voxmem.row_hit_rate", "fraction", double(hits) / double(reads), c);
+  // One counter, one series per command stat: "voxmem" + ".row_hits" is the stat.
   begin_event();
-  buf_ += "{\"ph\":\"C\",\"cat\":\"counter\",\"pid\":" + std::to_string(kCountersPid) +
-          ",\"name\":\"voxmem commands\",\"ts\":";
+  buf_ += "{\"ph\":\"C\",\"cat\":\"counter\",\"pid\":" + std::to_string(kCountersPid) + ",\"name\":\"" +
+          kMemory + "\",\"ts\":";
   append_us(buf_, ts_us(c));
-  buf_ += ",\"args\":{\"activate\":" + std::to_string(t[3] - mem_at_[3]) + ",\"read\":" + std::to_string(reads) +
-          ",\"precharge\":" + std::to_string(t[4] - mem_at_[4]) + ",\"refresh\":" + std::to_string(t[5] - mem_at_[5]) +
-          "}}";
+  for (size_t k = 1; k < 6; ++k)
+    buf_ += std::string(k == 1 ? ",\"args\":{\"" : ",\"") + kMemoryLeaves[k] + "\":" + std::to_string(t[k] - mem_at_[k]);
+  buf_ += "}}";
   stream_.write(buf_);
   std::copy(t, t + 6, mem_at_);
   for (Unit& u : units_) {
-    counter("busy " + u.trace->name, "fraction", double(u.period_busy) / cycles, c);
+    counter(u.trace->name + ".busy", "fraction", double(u.period_busy) / cycles, c);
     u.period_busy = 0;
   }
   period_start_ = end;

@@ -9,7 +9,8 @@
 // metadata's "stall_causes"); plus a "sections" track.
 // Process 2 "buffers and memory": counters ("C"), one sample per period: the
 // mean fill of every buffer, the voxel memory's bandwidth, row-hit fraction
-// and commands, and each unit's busy fraction.
+// and commands, and each unit's busy fraction, each named as its quantity in
+// stats.json or the VCD (docs/traces.md, "Names").
 //
 // Times (`ts`, `dur`) are µs at the modelled clock, the format's own unit, with
 // no `displayTimeUnit`; ts 0 is the window's first cycle, as time 0 of the VCD.
@@ -75,7 +76,7 @@ class TimelineWriter {
   // Event time: µs since the window's first cycle (the VCD's time 0).
   double ts_us(uint64_t cycle) const { return double(cycle - options_.begin) * us_per_cycle_; }
   void counter(const std::string& name, const char* key, double value, uint64_t c);
-  void memory_totals(uint64_t (&t)[6]) const;
+  void memory_totals(uint64_t (&t)[6]) const;  // the totals of mem_
 
   TimelineOptions options_;
   AtomicStream stream_;
@@ -84,7 +85,10 @@ class TimelineWriter {
   double us_per_cycle_ = 0;
   uint64_t period_ = 1, period_start_ = 0;
   std::vector<uint64_t> fill_sum_;
-  uint64_t mem_at_[6] = {};  // bursts, row hits, row misses, activates, precharges, refreshes
+  // The voxel memory's bytes, row hits, row misses, activates, precharges and
+  // refreshes (kMemoryCounters), and their totals at the period's start.
+  const hw::CounterTrace* mem_[6] = {};
+  uint64_t mem_at_[6] = {};
   int section_ = -1;
   uint64_t section_start_ = 0;
   bool closed_ = false;

@@ -133,11 +133,11 @@ void VcdWriter::write_save_file() {
                                 "link.shaded.count"});
   group("lane 0: columns in flight", {"pipe0.columns.column", "pipe0.samples.column", "pipe0.shaded.column",
                                       "pipe0.shaded.valid"});
-  group("slice memories and loader", {"loader.slots_used", "loader.slices_complete", "loader.request",
+  group("slice memories and loader", {"loader.slots_used", "loader.slices_complete", "loader.bursts_requested",
                                       "loader.write_buffer", "slices.bank0.reads", "slices.bank0.writes"});
   group("voxel memory module 0", {"voxmem.responses.count", "voxmem.m0.requests.count", "voxmem.m0.queued",
-                                  "voxmem.m0.in_flight", "voxmem.m0.act", "voxmem.m0.read", "voxmem.m0.pre",
-                                  "voxmem.m0.ref", "voxmem.m0.bank0.row", "voxmem.m0.bank1.row",
+                                  "voxmem.m0.in_flight", "voxmem.m0.activates", "voxmem.m0.reads", "voxmem.m0.precharges",
+                                  "voxmem.m0.refreshes", "voxmem.m0.bank0.row", "voxmem.m0.bank1.row",
                                   "voxmem.m0.bank2.row", "voxmem.m0.bank3.row"});
   save_.write(t);
 }

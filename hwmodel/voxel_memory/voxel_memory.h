@@ -68,6 +68,7 @@ class VoxelMemory {
   const sim::Fifo<BurstResponse>& response_fifo() const { return response_; }
   const VoxelMapper& mapper() const { return mapper_; }
   const SdramConfig& config() const { return config_; }
+  const std::string& name() const { return name_; }  // its stats' and signals' scope
 
   // Seeded random stalls of the response side (timing only: no delivery in a stalled
   // cycle, so return slots fill and modules back off; data never changes).
