@@ -48,6 +48,8 @@ add_dependencies(fps_command_test vpsim)
 vpsim_test(traces_test)
 target_link_libraries(traces_test PRIVATE vpsim_hwmodel vpsim_outputs nlohmann_json::nlohmann_json)
 add_dependencies(traces_test vpsim)
+vpsim_test(trace_names_test)
+target_link_libraries(trace_names_test PRIVATE vpsim_hwmodel vpsim_outputs nlohmann_json::nlohmann_json)
 vpsim_test(outputs_test)
 add_dependencies(outputs_test vpsim)
 
