@@ -60,7 +60,8 @@ void add_head(sim::ProbeSet& s, const sim::Fifo<G>& f, const Widths& w) {
 // whether the lane holds a sample (a column of the grid; for shaded groups, a
 // sample inside the volume).
 template <int P, class G>
-void add_lanes(sim::ProbeSet& s, const sim::Fifo<G>& f, const std::string& link, int columns, const Widths& w) {
+void add_lanes(sim::ProbeSet& s, const sim::Fifo<G>& f, int columns, const Widths& w) {
+  const std::string link = f.name().substr(f.name().find('.') + 1);  // "link.samples" -> "pipe<q>.samples"
   for (int q = 0; q < P; ++q) {
     const std::string n = "pipe" + std::to_string(q) + "." + link;
     s.add_signed(n + ".column", w.column, "sample-grid column i of this lane in the oldest group held",
@@ -137,8 +138,8 @@ void add_memory_signals(sim::ProbeSet& s, const SliceMemory& slices, const Slice
               [&ld] { return uint64_t(ld.write_buffer()); }, kMemory);
   s.add_level("loader.request_queue", bits_for(2 * uint64_t(mem.mapper().bursts())), "bursts queued, not yet requested",
               [&ld] { return uint64_t(ld.queued_bursts()); }, kMemory);
-  s.add_increase("loader.bursts_requested", 1, "a burst request issued this cycle", [&ld] { return ld.requested_bursts(); },
-                 kMemory);
+  s.add_increase("loader.bursts_requested", 1, "a burst request issued this cycle",
+                 [&ld] { return ld.requested_bursts(); }, kMemory);
   // ---- the voxel memory
   add_fifo(s, mem.response_fifo(), kMemory);
   const unsigned per_tick = unsigned((mc.mem_ratio() + mc.pipe_ratio() - 1) / mc.pipe_ratio());
@@ -154,12 +155,14 @@ void add_memory_signals(sim::ProbeSet& s, const SliceMemory& slices, const Slice
     s.add_level(n + ".refresh_due", 8, "REFRESHes owed",
                 [&mem, m] { return uint64_t(std::min(255u, mem.refresh_due(m))); }, kBank);
     s.add_increase(n + ".busy", 1, "a request queued or in flight", [&k] { return k.busy; }, kActivity);
-    s.add_increase(n + ".activates", cmd_bits, "ACTIVATE commands this pipeline cycle", [&k] { return k.activates; }, kBank);
+    s.add_increase(n + ".activates", cmd_bits, "ACTIVATE commands this pipeline cycle", [&k] { return k.activates; },
+                   kBank);
     s.add_increase(n + ".reads", cmd_bits, "READ commands this pipeline cycle (row hits + row misses)",
                    [&k] { return k.row_hits + k.row_misses; }, kMemory);
     s.add_increase(n + ".precharges", cmd_bits, "PRECHARGE commands this pipeline cycle", [&k] { return k.precharges; },
                    kBank);
-    s.add_increase(n + ".refreshes", cmd_bits, "REFRESH commands this pipeline cycle", [&k] { return k.refreshes; }, kBank);
+    s.add_increase(n + ".refreshes", cmd_bits, "REFRESH commands this pipeline cycle", [&k] { return k.refreshes; },
+                   kBank);
     for (unsigned b = 0; b < mc.banks; ++b) {
       const std::string bn = n + ".bank" + std::to_string(b);
       s.add_level(bn + ".open", 1, "a row is open (activated)",
@@ -179,7 +182,8 @@ void add_fifo_buffer(ChipProbes& cp, const sim::Fifo<T>& f) {
 // The memory side's buffers for timelines, after the pipelines' links.
 void add_memory_buffers(ChipProbes& cp, const SliceMemory& slices, const SliceLoader& ld, const VoxelMemory& mem) {
   cp.buffers.push_back({"loader.slots_used", uint64_t(slices.slots()), slots_used(ld)});
-  cp.buffers.push_back({"loader.write_buffer", SliceLoader::kWriteBuffer, [&ld] { return uint64_t(ld.write_buffer()); }});
+  cp.buffers.push_back(
+      {"loader.write_buffer", SliceLoader::kWriteBuffer, [&ld] { return uint64_t(ld.write_buffer()); }});
   add_fifo_buffer(cp, mem.response_fifo());
   for (unsigned m = 0; m < mem.modules(); ++m) add_fifo_buffer(cp, mem.request_fifo(m));
 }
@@ -269,11 +273,11 @@ std::unique_ptr<ChipProbes> make_chip_probes(const ChipParts<P, C>& c) {
   s.add_increase("compositor.ray_states.writes", bits_for(states.write_ports()), "ray-state writes this cycle",
                  [&states] { return states.writes(); }, kPerBeam);
   // ---- the pipelines, lane by lane
-  add_lanes<P>(s, c.columns, "columns", ni, w);
-  add_lanes<P>(s, c.lerped, "lerped_i", ni, w);
-  add_lanes<P>(s, c.samples, "samples", ni, w);
-  add_lanes<P>(s, c.gradients, "gradients", ni, w);
-  add_lanes<P>(s, c.shaded, "shaded", ni, w);
+  add_lanes<P>(s, c.columns, ni, w);
+  add_lanes<P>(s, c.lerped, ni, w);
+  add_lanes<P>(s, c.samples, ni, w);
+  add_lanes<P>(s, c.gradients, ni, w);
+  add_lanes<P>(s, c.shaded, ni, w);
   add_memory_signals(s, c.slices, c.loader, mem);
 
   // ---- units and buffers for timelines and per-plane series. A unit's plane is

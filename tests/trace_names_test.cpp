@@ -51,7 +51,7 @@ struct Names {
   std::vector<Buffer> buffers;
   std::vector<std::pair<std::string, uint64_t>> counters;  // ChipProbes::counters, totals
   std::vector<std::string> units;
-  std::vector<std::string> csv_columns;                           // after start_cycle, cycles
+  std::vector<std::string> csv_columns;                            // after start_cycle, cycles
   std::map<std::string, std::set<std::string>> timeline_counters;  // name -> its series (args)
   std::map<std::string, double> stats;
   uint64_t samples = 0, sram_bits = 0;  // the summary's
@@ -70,7 +70,8 @@ struct Names {
     if (n == "samples") return double(samples);
     if (ends_with(n, ".reads")) {
       const std::string x = before(n, ".reads");
-      if (stat(x + ".row_hits") && stat(x + ".row_misses")) return stats.at(x + ".row_hits") + stats.at(x + ".row_misses");
+      if (stat(x + ".row_hits") && stat(x + ".row_misses"))
+        return stats.at(x + ".row_hits") + stats.at(x + ".row_misses");
       if (stat(x + ".bank0.reads")) {
         double sum = 0;
         for (int q = 0; stat(x + ".bank" + std::to_string(q) + ".reads"); ++q)
@@ -88,8 +89,10 @@ std::vector<std::string> drifts(const Names& n) {
   auto fail = [&](const std::string& what) { out.push_back(what); };
   auto counter = [&](const std::string& where, const std::string& name, double value) {
     const std::optional<double> v = n.value_of(name);
-    if (!v) fail(where + " '" + name + "' is a counter but no stat has its name");
-    else if (*v != value) fail(where + " '" + name + "' ends at " + std::to_string(value) + ", its stat at " + std::to_string(*v));
+    if (!v)
+      fail(where + " '" + name + "' is a counter but no stat has its name");
+    else if (*v != value)
+      fail(where + " '" + name + "' ends at " + std::to_string(value) + ", its stat at " + std::to_string(*v));
   };
   for (const Names::Signal& s : n.signals) {
     if (s.kind != sim::Probe::Kind::Level) counter("signal", s.name, double(s.value));
@@ -101,8 +104,10 @@ std::vector<std::string> drifts(const Names& n) {
       const std::string f = before(stat, ".pushes");
       for (const char* leaf : {".count", ".valid", ".ready"})
         if (!n.signal(f + leaf)) fail("FIFO '" + f + "' of the stats has no signal '" + f + leaf + "'");
-      const auto b = std::find_if(n.buffers.begin(), n.buffers.end(), [&](const auto& x) { return x.name == f + ".count"; });
-      if (b == n.buffers.end()) fail("FIFO '" + f + "' of the stats has no timeline buffer '" + f + ".count'");
+      const auto b =
+          std::find_if(n.buffers.begin(), n.buffers.end(), [&](const auto& x) { return x.name == f + ".count"; });
+      if (b == n.buffers.end())
+        fail("FIFO '" + f + "' of the stats has no timeline buffer '" + f + ".count'");
       else if (double(b->capacity) != n.stats.at(f + ".capacity"))
         fail("buffer '" + b->name + "' has capacity " + std::to_string(b->capacity) + ", its FIFO's stat another");
     }
@@ -110,7 +115,8 @@ std::vector<std::string> drifts(const Names& n) {
       const std::string m = before(stat, ".writes");
       for (const char* leaf : {".reads", ".writes"}) {
         const Names::Signal* s = n.signal(m + leaf);
-        if (!s || s->kind != sim::Probe::Kind::Increase) fail("SRAM '" + m + "' of the stats has no signal '" + m + leaf + "'");
+        if (!s || s->kind != sim::Probe::Kind::Increase)
+          fail("SRAM '" + m + "' of the stats has no signal '" + m + leaf + "'");
       }
     }
   }
@@ -121,8 +127,10 @@ std::vector<std::string> drifts(const Names& n) {
     }
   for (const Names::Buffer& b : n.buffers) {
     const Names::Signal* s = n.signal(b.name);
-    if (!s || s->kind != sim::Probe::Kind::Level) fail("buffer '" + b.name + "' is not the level signal of its name");
-    else if (!b.fill_is_signal) fail("buffer '" + b.name + "' differs from the signal of its name");
+    if (!s || s->kind != sim::Probe::Kind::Level)
+      fail("buffer '" + b.name + "' is not the level signal of its name");
+    else if (!b.fill_is_signal)
+      fail("buffer '" + b.name + "' differs from the signal of its name");
   }
   for (const auto& [name, total] : n.counters) counter("ChipProbes counter", name, double(total));
   for (const std::string& c : n.csv_columns)
@@ -258,29 +266,42 @@ TEST_F(TraceNames, EachKindOfDriftFails) {
       if (s.name == from) s.name = to;
   };
   const std::pair<std::string, std::function<void(Names&)>> cases[] = {
-      {"a counter under a name of its own", [&](Names& n) { rename_signal(n, "compositing.pixels_written", "compositing.rays_flushed"); }},
+      {"a counter under a name of its own",
+       [&](Names& n) { rename_signal(n, "compositing.pixels_written", "compositing.rays_flushed"); }},
       {"an increase under a short name", [&](Names& n) { rename_signal(n, "voxmem.m0.activates", "voxmem.m0.act"); }},
-      {"a FIFO's signals under another name", [&](Names& n) {
-         for (const char* l : {".count", ".valid", ".ready"}) rename_signal(n, std::string("link.shaded") + l, std::string("link.shade") + l);
+      {"a FIFO's signals under another name",
+       [&](Names& n) {
+         for (const char* l : {".count", ".valid", ".ready"})
+           rename_signal(n, std::string("link.shaded") + l, std::string("link.shade") + l);
        }},
-      {"a FIFO left out of the trace set", [&](Names& n) {
+      {"a FIFO left out of the trace set",
+       [&](Names& n) {
          std::erase_if(n.signals, [](const Names::Signal& s) { return s.name.rfind("gradient.beam_fifo2.", 0) == 0; });
        }},
-      {"an SRAM left out of the trace set", [&](Names& n) { rename_signal(n, "compositor.ray_states.writes", "compositor.states.writes"); }},
-      {"a signal that counts something else", [&](Names& n) {
+      {"an SRAM left out of the trace set",
+       [&](Names& n) { rename_signal(n, "compositor.ray_states.writes", "compositor.states.writes"); }},
+      {"a signal that counts something else",
+       [&](Names& n) {
          for (Names::Signal& s : n.signals)
            if (s.name == "loader.bursts_requested") ++s.value;
        }},
-      {"a buffer named apart from its signal", [&](Names& n) {
+      {"a buffer named apart from its signal",
+       [&](Names& n) {
          for (Names::Buffer& b : n.buffers)
            if (b.name == "loader.slots_used") b.name = "slices.slots_used";
        }},
-      {"a CSV column named apart from its stat", [&](Names& n) { std::replace(n.csv_columns.begin(), n.csv_columns.end(), std::string("voxmem.bytes"), std::string("bytes_read")); }},
-      {"a timeline counter named apart", [&](Names& n) {
+      {"a CSV column named apart from its stat",
+       [&](Names& n) {
+         std::replace(n.csv_columns.begin(), n.csv_columns.end(), std::string("voxmem.bytes"),
+                      std::string("bytes_read"));
+       }},
+      {"a timeline counter named apart",
+       [&](Names& n) {
          n.timeline_counters["fill link.samples"] = n.timeline_counters.at("link.samples.count");
          n.timeline_counters.erase("link.samples.count");
        }},
-      {"a timeline series named apart", [&](Names& n) {
+      {"a timeline series named apart",
+       [&](Names& n) {
          n.timeline_counters.at("voxmem").erase("activates");
          n.timeline_counters.at("voxmem").insert("activate");
        }},

@@ -134,7 +134,8 @@ TEST_F(Traces, VcdIsValidAndItsSignalsAddUpToTheStats) {
   }
   EXPECT_EQ(double(reads), r.stat("voxmem.row_hits") + r.stat("voxmem.row_misses"));
   EXPECT_EQ(double(acts), r.stat("voxmem.activates"));
-  EXPECT_EQ(double(test::integrate(f.changes.at("loader.bursts_requested"), end, period)), r.stat("loader.bursts_requested"));
+  EXPECT_EQ(double(test::integrate(f.changes.at("loader.bursts_requested"), end, period)),
+            r.stat("loader.bursts_requested"));
   // The GTKWave save file beside it shows only signals the VCD declares, by GTKWave's names.
   std::set<std::string> gtkwave_names;
   for (const auto& [id, v] : f.vars)

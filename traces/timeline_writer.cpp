@@ -191,7 +191,8 @@ void TimelineWriter::emit_counters(uint64_t end) {
           kMemory + "\",\"ts\":";
   append_us(buf_, ts_us(c));
   for (size_t k = 1; k < 6; ++k)
-    buf_ += std::string(k == 1 ? ",\"args\":{\"" : ",\"") + kMemoryLeaves[k] + "\":" + std::to_string(t[k] - mem_at_[k]);
+    buf_ += std::string(k == 1 ? ",\"args\":{\"" : ",\"") + kMemoryLeaves[k] + "\":" +
+            std::to_string(t[k] - mem_at_[k]);
   buf_ += "}}";
   stream_.write(buf_);
   std::copy(t, t + 6, mem_at_);
