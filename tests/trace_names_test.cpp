@@ -24,6 +24,7 @@
 #include "tests/command_util.h"
 #include "traces/atomic_file.h"
 #include "traces/trace_set.h"
+#include "traces/vcd_writer.h"
 
 namespace vpsim {
 namespace {
@@ -255,6 +256,19 @@ TEST_F(TraceNames, EveryTracedCounterIsTheStatOfItsName) {
     EXPECT_TRUE(n.signal("compositing.pixels_written") && n.signal("compositing.pixels_written")->value > 0);
     EXPECT_EQ(joined(drifts(n)), "");
   }
+}
+
+// The GTKWave view names its signals too; one it names that the vp500 chip
+// lacks would silently drop out of the view.
+TEST_F(TraceNames, TheVcdViewShowsSignalsOfTheChip) {
+  const Names n = run(hw::HwConfig{});
+  size_t shown = 0;
+  for (const VcdViewGroup& g : vcd_view_groups())
+    for (const std::string& name : g.signals) {
+      EXPECT_TRUE(n.signal(name)) << g.heading << ": " << name;
+      ++shown;
+    }
+  EXPECT_GT(shown, 30u);
 }
 
 // The check on the same run's names with one drift each: every one is found.

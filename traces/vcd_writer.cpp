@@ -82,6 +82,33 @@ std::vector<size_t> select_signals(const sim::ProbeSet& probes, const std::strin
   return out;
 }
 
+std::vector<VcdViewGroup> vcd_view_groups() {
+  std::vector<VcdViewGroup> g;
+  g.push_back({"cycle", {"chip.cycle"}});
+  g.push_back(
+      {"sequencer: plane, beam, group issued",
+       {"interp.sequencer.busy", "interp.sequencer.starved", "interp.sequencer.blocked", "interp.sequencer.plane",
+        "interp.sequencer.slice", "interp.sequencer.beam", "interp.sequencer.group"}});
+  for (const char* u : {"interp.lerp_i", "interp.lerp_jk", "gradient", "shading", "compositing"}) {
+    const std::string n = u;
+    g.push_back(
+        {n + ": busy / starved / blocked / stalled", {n + ".busy", n + ".starved", n + ".blocked", n + ".stalled"}});
+  }
+  g.push_back({"links: entries held",
+               {"link.columns.count", "link.lerped_i.count", "interp.beam_fifo.count", "link.samples.count",
+                "gradient.beam_fifo1.count", "link.gradients.count", "link.shaded.count"}});
+  g.push_back({"lane 0: columns in flight",
+               {"pipe0.columns.column", "pipe0.samples.column", "pipe0.shaded.column", "pipe0.shaded.valid"}});
+  g.push_back({"slice memories and loader",
+               {"loader.slots_used", "loader.slices_complete", "loader.bursts_requested", "loader.write_buffer",
+                "slices.bank0.reads", "slices.bank0.writes"}});
+  g.push_back({"voxel memory module 0",
+               {"voxmem.responses.count", "voxmem.m0.requests.count", "voxmem.m0.queued", "voxmem.m0.in_flight",
+                "voxmem.m0.activates", "voxmem.m0.reads", "voxmem.m0.precharges", "voxmem.m0.refreshes",
+                "voxmem.m0.bank0.row", "voxmem.m0.bank1.row", "voxmem.m0.bank2.row", "voxmem.m0.bank3.row"}});
+  return g;
+}
+
 std::string vcd_save_file_path(const std::string& vcd) {
   const std::filesystem::path p(vcd);
   return (p.extension() == ".vcd" ? std::filesystem::path(p).replace_extension(".gtkw") : std::filesystem::path(vcd + ".gtkw"))
@@ -118,27 +145,7 @@ void VcdWriter::write_save_file() {
     }
     if (!body.empty()) t += "@200\n-" + heading + "\n" + body;
   };
-  group("cycle", {"chip.cycle"});
-  group("sequencer: plane, beam, group issued", {"interp.sequencer.busy", "interp.sequencer.starved",
-                                                 "interp.sequencer.blocked", "interp.sequencer.plane",
-                                                 "interp.sequencer.slice", "interp.sequencer.beam",
-                                                 "interp.sequencer.group"});
-  for (const char* u : {"interp.lerp_i", "interp.lerp_jk", "gradient", "shading", "compositing"}) {
-    const std::string n = u;
-    group(n + ": busy / starved / blocked / stalled",
-          {n + ".busy", n + ".starved", n + ".blocked", n + ".stalled"});
-  }
-  group("links: entries held", {"link.columns.count", "link.lerped_i.count", "interp.beam_fifo.count",
-                                "link.samples.count", "gradient.beam_fifo1.count", "link.gradients.count",
-                                "link.shaded.count"});
-  group("lane 0: columns in flight", {"pipe0.columns.column", "pipe0.samples.column", "pipe0.shaded.column",
-                                      "pipe0.shaded.valid"});
-  group("slice memories and loader", {"loader.slots_used", "loader.slices_complete", "loader.bursts_requested",
-                                      "loader.write_buffer", "slices.bank0.reads", "slices.bank0.writes"});
-  group("voxel memory module 0", {"voxmem.responses.count", "voxmem.m0.requests.count", "voxmem.m0.queued",
-                                  "voxmem.m0.in_flight", "voxmem.m0.activates", "voxmem.m0.reads", "voxmem.m0.precharges",
-                                  "voxmem.m0.refreshes", "voxmem.m0.bank0.row", "voxmem.m0.bank1.row",
-                                  "voxmem.m0.bank2.row", "voxmem.m0.bank3.row"});
+  for (const VcdViewGroup& g : vcd_view_groups()) group(g.heading, g.signals);
   save_.write(t);
 }
 

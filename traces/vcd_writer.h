@@ -37,6 +37,14 @@ std::vector<size_t> select_signals(const sim::ProbeSet& probes, const std::strin
 // `NAME.gtkw` for any other NAME.
 std::string vcd_save_file_path(const std::string& vcd);
 
+// The GTKWave view's groups of signals (a vp500 chip's names; a signal a
+// chip lacks, or that is not selected, is left out of the view).
+struct VcdViewGroup {
+  std::string heading;
+  std::vector<std::string> signals;
+};
+std::vector<VcdViewGroup> vcd_view_groups();
+
 struct VcdOptions {
   std::string path;
   std::string signals = "*";
