@@ -186,7 +186,7 @@ ChipResult run(const HwConfig& config, const FrameSetup& frame, const Volume& vo
   compositor.activity.register_stats(stats, "compositing");
   stats.add_counter("shading.lut_reads", "lookups", "classification table reads", &shader.lut_reads);
   compositor.register_stats(stats);
-  registry.add_unit("sequencer", [&] { return std::string(sequencer.done() ? "done" : "running"); });
+  registry.add_unit("interp.sequencer", [&] { return std::string(sequencer.done() ? "done" : "running"); });
   registry.add_unit("loader", [&] { return std::string(loader.done() ? "done" : "loading"); });
 
   std::unique_ptr<ChipProbes> probes;  // traces only
