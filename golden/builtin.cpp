@@ -292,7 +292,7 @@ Volume empty_volume(const Params& p, const VolumeLoadOptions& options) {
   if (p.find("n")) dims.fill(p.integer("n", kDefaultSize));
   if (const std::string* d = p.find("dims")) dims = detail::parse_dims(spec, *d);
   Volume vol;
-  vol.dims = detail::check_dims(spec, dims, options.max_bytes);
+  vol.dims = detail::check_dims(spec, dims, options.max_bytes, 0);
   detail::check_option_bits(spec, options.bits);
   vol.bits = options.bits != 0 ? options.bits : 8;
   if (const std::string* b = p.find("bits")) vol.bits = detail::parse_bits(spec, *b);

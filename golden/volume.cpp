@@ -161,7 +161,7 @@ static std::string dims_text(const std::array<int64_t, 3>& d) {
 }
 
 std::array<int, 3> check_dims(const std::string& spec, const std::array<int64_t, 3>& dims,
-                              uint64_t max_bytes) {
+                              uint64_t max_bytes, unsigned stored_bytes) {
   for (int64_t d : dims) {
     if (d <= 0) fail_volume(spec, "zero or negative dims " + dims_text(dims));
     if (d > INT_MAX) fail_volume(spec, "dims " + dims_text(dims) + " exceed 2147483647 along an axis");
@@ -171,10 +171,13 @@ std::array<int, 3> check_dims(const std::string& spec, const std::array<int64_t,
     if (d < 2) fail_volume(spec, "dims " + dims_text(dims) + " are not 3D (need at least 2 voxels per axis)");
   std::optional<uint64_t> count = checked_mul(uint64_t(dims[0]), uint64_t(dims[1]));
   if (count) count = checked_mul(*count, uint64_t(dims[2]));
-  std::optional<uint64_t> bytes = count ? checked_mul(*count, 2) : std::nullopt;
+  std::optional<uint64_t> bytes = count ? checked_mul(*count, 2 + uint64_t(stored_bytes)) : std::nullopt;
   if (!bytes || *bytes > max_bytes) {
     std::string need = bytes ? std::to_string(*bytes) : std::string("more than 2^64");
-    fail_volume(spec, "dims " + dims_text(dims) + " need " + need + " bytes of voxels, over the limit of " +
+    const std::string what = stored_bytes ? " bytes to load (2-byte voxels and the file's " +
+                                                std::to_string(stored_bytes) + "-byte samples)"
+                                          : " bytes of voxels";
+    fail_volume(spec, "dims " + dims_text(dims) + " need " + need + what + ", over the limit of " +
                           std::to_string(max_bytes) + " bytes (max_bytes); raise volume.max_mib for a larger volume");
   }
   return {int(dims[0]), int(dims[1]), int(dims[2])};

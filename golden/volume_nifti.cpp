@@ -115,7 +115,8 @@ StoredHeader stored_header(const std::string& spec, const std::string& path, uin
 }
 
 // Checks dimensionality and the limit from the stored header; returns x, y, z.
-std::array<int, 3> check_stored_dims(const std::string& spec, const std::array<int64_t, 8>& dim, uint64_t max_bytes) {
+std::array<int, 3> check_stored_dims(const std::string& spec, const std::array<int64_t, 8>& dim, int datatype,
+                                     uint64_t max_bytes) {
   const int64_t ndim = dim[0];
   if (ndim < 1 || ndim > 7) fail_volume(spec, "bad NIfTI header: dim[0] = " + std::to_string(ndim));
   // dim[4..7] are time and further dimensions: a volume has them all 1.
@@ -123,7 +124,8 @@ std::array<int, 3> check_stored_dims(const std::string& spec, const std::array<i
     if (dim[i] > 1)
       fail_volume(spec, "NIfTI image is " + std::to_string(ndim) + "D (dim[" + std::to_string(i) + "] = " +
                             std::to_string(dim[i]) + "); only single 3D volumes are supported");
-  return check_dims(spec, {dim[1], ndim >= 2 ? dim[2] : 1, ndim >= 3 ? dim[3] : 1}, max_bytes);
+  return check_dims(spec, {dim[1], ndim >= 2 ? dim[2] : 1, ndim >= 3 ? dim[3] : 1}, max_bytes,
+                    unsigned(type_size(*sample_type(datatype))));
 }
 
 // Deflate expands at most 1032 to 1: a gzip file claiming more data than
@@ -166,7 +168,7 @@ Volume read_nifti(const std::string& spec, const std::string& path, const Volume
   nifti_set_debug_level(0);  // errors are reported by us, in one line
   nifti_set_allow_upper_fext(1);
   const StoredHeader header = stored_header(spec, path, options.max_bytes);
-  std::array<int, 3> dims = check_stored_dims(spec, header.dim, options.max_bytes);
+  std::array<int, 3> dims = check_stored_dims(spec, header.dim, header.datatype, options.max_bytes);
   StderrCapture quiet;
   NiftiPtr nim(nifti_image_read(path.c_str(), 0));
   const std::string said = quiet.finish();

@@ -75,7 +75,7 @@ std::array<int, 3> check_header(const std::string& spec, const Nrrd& n, uint64_t
   }
   std::array<int64_t, 3> dims{};
   for (int i = 0; i < 3; ++i) dims[i] = int64_t(std::min<size_t>(n.axis[i].size, size_t(INT64_MAX)));
-  return check_dims(spec, dims, max_bytes);
+  return check_dims(spec, dims, max_bytes, unsigned(type_size(*sample_type(n.type))));
 }
 
 FileSpacing spacing_of(const Nrrd& n) {

@@ -54,7 +54,8 @@ Volume read_raw(const std::string& spec, const std::string& path, const VolumeLo
     fail_volume(spec, "headerless raw file needs dims=WxHxD (and type=, default uint8)");
   std::optional<SampleType> type = type_from_name(raw.type);
   if (!type) fail_volume(spec, "raw type '" + raw.type + "' is not one of uint8 int8 uint16 int16 uint32 int32 float32 float64");
-  std::array<int, 3> dims = check_dims(spec, {raw.dims[0], raw.dims[1], raw.dims[2]}, options.max_bytes);
+  std::array<int, 3> dims =
+      check_dims(spec, {raw.dims[0], raw.dims[1], raw.dims[2]}, options.max_bytes, unsigned(type_size(*type)));
 
   // Exact size: a mismatch almost always means wrong dims, type or offset.
   uint64_t count = uint64_t(dims[0]) * uint64_t(dims[1]) * uint64_t(dims[2]);  // bounded by check_dims

@@ -46,10 +46,14 @@ void check_spacing(const std::string& spec, const std::array<double, 3>& spacing
 // ---- sizes and limits ----------------------------------------------------
 
 // Validates dims read from a header or a spec (each >= 2 and fits an int)
-// and the memory limit (voxel_count * 2 bytes <= max_bytes) with overflow-
-// checked arithmetic, before anything is allocated. Returns the dims as int.
+// and the memory limit with overflow-checked arithmetic, before anything is
+// allocated or decompressed. The limit holds what loading keeps at once: the
+// 2-byte voxels plus the file's samples (`stored_bytes` per voxel; 0 for a
+// built-in signal, computed straight into voxels), so that it bounds the time
+// and memory an untrusted file can cost, not only the voxel array. Returns
+// the dims as int.
 std::array<int, 3> check_dims(const std::string& spec, const std::array<int64_t, 3>& dims,
-                              uint64_t max_bytes);
+                              uint64_t max_bytes, unsigned stored_bytes);
 
 // a * b, or nullopt on 64-bit overflow.
 std::optional<uint64_t> checked_mul(uint64_t a, uint64_t b);

@@ -218,7 +218,7 @@ TEST_F(Inputs, ACompressedVolumeIsCheckedBeforeDecompression) {
   };
   // The header only: the data is never reached.
   gz("big.nii.gz", nifti1([](nifti_1_header&) {}, {1290, 1290, 1290}, true));
-  expect_exit2({"info", path("big.nii.gz")}, {"big.nii.gz: dims 1290x1290x1290 need 4293378000 bytes of voxels, over the limit"});
+  expect_exit2({"info", path("big.nii.gz")}, {"big.nii.gz: dims 1290x1290x1290 need 6440067000 bytes to load (2-byte voxels and the file's 1-byte samples), over the limit"});
   // 400³ uint8 is within the budget, but 64 MB cannot come out of a file
   // of a few hundred bytes: refused before anything is decompressed.
   gz("claim.nii.gz", nifti1([](nifti_1_header&) {}, {400, 400, 400}, true) + std::string(4096, '\0'));

@@ -789,7 +789,7 @@ TEST_F(VolumeFiles, HugeDimsRefusedBeforeReading) {
   NiftiFile huge;
   huge.dims = {32767, 32767, 32767, 1, 1, 1, 1};
   write_nifti_by_hand(path("huge.nii"), huge, 1);
-  expect_input_error(path("huge.nii"), "huge.nii", "need 70362301923326 bytes");
+  expect_input_error(path("huge.nii"), "huge.nii", "need 105543452884989 bytes to load");
   NiftiFile wide;
   wide.dims = {3000000000, 2, 2, 1, 1, 1, 1};
   write_nifti_by_hand(path("wide.nii"), wide, 2);
@@ -803,9 +803,19 @@ TEST_F(VolumeFiles, MaxBytesLimitNamesBothNumbers) {
   write_vector(p, std::vector<uint8_t>(512));
   VolumeLoadOptions o;
   o.max_bytes = 1000;
-  expect_input_error(p, "m_8x8x8_uint8.raw", "need 1024 bytes of voxels, over the limit of 1000 bytes", o);
-  o.max_bytes = 1024;
+  // 512 voxels: 1024 bytes of voxels and the file's 512 one-byte samples.
+  expect_input_error(p, "m_8x8x8_uint8.raw",
+                     "need 1536 bytes to load (2-byte voxels and the file's 1-byte samples), over the limit of 1000 bytes",
+                     o);
+  o.max_bytes = 1535;
+  expect_input_error(p, "m_8x8x8_uint8.raw", "over the limit of 1535 bytes", o);
+  o.max_bytes = 1536;
   EXPECT_NO_THROW(load_volume(p, o));
+  // A built-in signal is computed straight into voxels: its limit is the voxels'.
+  o.max_bytes = 1023;
+  expect_input_error("builtin:sphere?n=8", "builtin:sphere", "need 1024 bytes of voxels, over the limit of 1023", o);
+  o.max_bytes = 1024;
+  EXPECT_NO_THROW(load_volume("builtin:sphere?n=8", o));
   NiftiFile f;
   f.dims = {8, 8, 8, 1, 1, 1, 1};
   write_nifti(path("m.nii"), f);
