@@ -19,6 +19,7 @@
 
 #include <gtest/gtest.h>
 
+#include "tests/command_util.h"
 #include "traces/image_io.h"
 
 namespace {
@@ -31,12 +32,7 @@ struct Outcome {
   std::string out, err;
 };
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using vpsim::test::slurp;
 
 int count_lines(const std::string& s) { return int(std::count(s.begin(), s.end(), '\n')); }
 
@@ -61,25 +57,8 @@ class Cli : public ::testing::Test {
   // Starts vpsim with `args` in dir_, stdout and stderr to files.
   pid_t start(const std::vector<std::string>& args) {
     ++runs_;
-    const std::string out = (dir_ / "logs" / (std::to_string(runs_) + ".out")).string();
-    const std::string err = (dir_ / "logs" / (std::to_string(runs_) + ".err")).string();
-    std::vector<std::string> all = {VPSIM_BINARY};
-    all.insert(all.end(), args.begin(), args.end());
-    std::vector<char*> argv;
-    for (std::string& a : all) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    const std::string cwd = dir_.string();
-    const pid_t pid = fork();
-    if (pid == 0) {  // only async-signal-safe calls until exec
-      const int o = open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      const int e = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      if (o < 0 || e < 0 || chdir(cwd.c_str()) != 0) _exit(127);
-      dup2(o, 1);
-      dup2(e, 2);
-      execv(argv[0], argv.data());
-      _exit(127);
-    }
-    return pid;
+    return vpsim::test::spawn_vpsim(args, dir_.string(), (dir_ / "logs" / (std::to_string(runs_) + ".out")).string(),
+                                    (dir_ / "logs" / (std::to_string(runs_) + ".err")).string());
   }
 
   Outcome finish(pid_t pid) {

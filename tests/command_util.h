@@ -1,9 +1,10 @@
 // Helpers of the tests that run the vpsim binary (VPSIM_BINARY): through a
 // shell (its exit code and what it printed) or by fork and exec (no shell,
-// a timeout, the child's peak memory); and whole files as text.
+// signals, limits, a timeout, the child's peak memory); and whole files as text.
 #pragma once
 
 #include <fcntl.h>
+#include <signal.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -43,6 +44,46 @@ inline std::string slurp(const std::filesystem::path& p) {
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+// How spawn_vpsim starts the child.
+struct Launch {
+  rlim_t fsize = RLIM_INFINITY;  // RLIMIT_FSIZE of the child
+  int stderr_fd = -1;            // the child's stderr; -1: the file `err`
+  int close_in_child = -1;       // a descriptor the child must not keep (the pipe's other end)
+  bool ignore_hup = false;       // started under nohup
+};
+
+// Starts `vpsim ARGS` in `cwd` by fork and exec, stdout to the file `out` and
+// stderr to `err`, with the default disposition of every signal vpsim handles
+// (whatever the test runner ignores) and no signal blocked; a hang ends with
+// SIGALRM after 120 s instead of blocking the test.
+inline pid_t spawn_vpsim(std::vector<std::string> args, const std::string& cwd, const std::string& out,
+                         const std::string& err, const Launch& how = {}) {
+  args.insert(args.begin(), VPSIM_BINARY);
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const pid_t pid = fork();
+  if (pid == 0) {  // only async-signal-safe calls until exec
+    for (int sig : {SIGHUP, SIGINT, SIGQUIT, SIGPIPE, SIGTERM, SIGXFSZ}) signal(sig, SIG_DFL);
+    if (how.ignore_hup) signal(SIGHUP, SIG_IGN);
+    sigset_t none;
+    sigemptyset(&none);
+    sigprocmask(SIG_SETMASK, &none, nullptr);
+    if (how.close_in_child >= 0) close(how.close_in_child);
+    const int o = open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int e = how.stderr_fd >= 0 ? how.stderr_fd : open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (o < 0 || e < 0 || chdir(cwd.c_str()) != 0) _exit(127);
+    dup2(o, 1);
+    dup2(e, 2);
+    const rlimit limit{how.fsize, how.fsize};
+    if (how.fsize != RLIM_INFINITY && setrlimit(RLIMIT_FSIZE, &limit) != 0) _exit(127);
+    alarm(120);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  return pid;
 }
 
 struct CommandResult {

@@ -35,12 +35,7 @@ struct Outcome {
   std::string err;  // what it printed on stderr (when not to a pipe)
 };
 
-struct Launch {
-  rlim_t fsize = RLIM_INFINITY;  // RLIMIT_FSIZE of the child
-  int stderr_fd = -1;            // the child's stderr; -1: the file logs/N.err
-  int close_in_child = -1;       // a descriptor the child must not keep (the pipe's other end)
-  bool ignore_hup = false;       // started under nohup
-};
+using vpsim::test::Launch;
 
 int count_lines(const std::string& s) { return int(std::count(s.begin(), s.end(), '\n')); }
 
@@ -48,36 +43,11 @@ class Outputs : public vpsim::test::ScratchDirTest {
  protected:
   // Starts vpsim in dir_ with default signal dispositions (whatever the test
   // runner ignores) and stdout, stderr in dir_/logs.
-  pid_t start(std::vector<std::string> args, const Launch& how = {}) {
+  pid_t start(const std::vector<std::string>& args, const Launch& how = {}) {
     ++runs_;
     fs::create_directories(dir_ / "logs");
-    const std::string out = (dir_ / "logs" / (std::to_string(runs_) + ".out")).string();
-    const std::string err = (dir_ / "logs" / (std::to_string(runs_) + ".err")).string();
-    args.insert(args.begin(), VPSIM_BINARY);
-    std::vector<char*> argv;
-    for (std::string& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    const std::string cwd = dir_.string();
-    const pid_t pid = fork();
-    if (pid == 0) {  // only async-signal-safe calls until exec
-      for (int sig : {SIGHUP, SIGINT, SIGQUIT, SIGPIPE, SIGTERM, SIGXFSZ}) signal(sig, SIG_DFL);
-      if (how.ignore_hup) signal(SIGHUP, SIG_IGN);
-      sigset_t none;
-      sigemptyset(&none);
-      sigprocmask(SIG_SETMASK, &none, nullptr);
-      if (how.close_in_child >= 0) close(how.close_in_child);
-      const int o = open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      const int e = how.stderr_fd >= 0 ? how.stderr_fd : open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      if (o < 0 || e < 0 || chdir(cwd.c_str()) != 0) _exit(127);
-      dup2(o, 1);
-      dup2(e, 2);
-      const rlimit limit{how.fsize, how.fsize};
-      if (how.fsize != RLIM_INFINITY && setrlimit(RLIMIT_FSIZE, &limit) != 0) _exit(127);
-      alarm(120);  // a hang fails the test instead of blocking it
-      execv(argv[0], argv.data());
-      _exit(127);
-    }
-    return pid;
+    return vpsim::test::spawn_vpsim(args, dir_.string(), (dir_ / "logs" / (std::to_string(runs_) + ".out")).string(),
+                                    (dir_ / "logs" / (std::to_string(runs_) + ".err")).string(), how);
   }
 
   Outcome finish(pid_t pid, int run) {
