@@ -10,7 +10,7 @@ add_library(vpsim_hwmodel STATIC
   chip.cpp                        # the chip: units, FIFOs, the clock loop, stats
   chip_probes.cpp                 # what traces see: signals, units, buffers (built only when traced)
   cycle_bound.cpp                 # the frame's cycles in closed form (the yardstick, trace size estimates)
-  hw_config.cpp                   # HwConfig from TOML presets and overrides, and back
+  hw_config.cpp                   # HwConfig from TOML presets and overrides, and back; its validation
   preset_dir.cpp                  # where the presets are: installed, build tree, or $VPSIM_PRESET_DIR
 )
 target_include_directories(vpsim_hwmodel PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:include/vpsim>)

@@ -14,6 +14,7 @@
 #include "golden/quote.h"
 #include "golden/toml_text.h"
 #include "hwmodel/config_error.h"
+#include "hwmodel/groups.h"
 #include "hwmodel/hw_config.h"
 #include "hwmodel/preset_dir.h"
 
@@ -206,6 +207,67 @@ void leaves(const toml::table& t, const std::string& prefix, std::vector<std::pa
 }
 
 }  // namespace
+
+void HwConfig::validate() const {
+  if (pipelines < 1 || pipelines > kMaxLanes || (pipelines & (pipelines - 1)) != 0)
+    throw ConfigError("pipelines", "must be 1, 2, 4, 8 or 16, got " + std::to_string(pipelines));
+  if (slice_slots != 0 && slice_slots < 4)
+    throw ConfigError("slice_slots", "a plane reads four slices (t-1 .. t+2): need >= 4, got " +
+                                         std::to_string(slice_slots));
+  if (section_width < 0 || section_width > 1 << 16)
+    throw ConfigError("section_width", "must be 0 (no sectioning) or 1 .. 65536 columns, got " +
+                                           std::to_string(section_width));
+  if (section_memory_bits < 1 || section_memory_bits > 4096)
+    throw ConfigError("section_memory_bits", "must be 1 .. 4096 bits per cycle, got " +
+                                                 std::to_string(section_memory_bits));
+  if (link_fifo_depth < 2)
+    throw ConfigError("link_fifo_depth", "one group per cycle needs >= 2, got " + std::to_string(link_fifo_depth));
+  if (link_fifo_depth > 4096)  // each link allocates its depth in groups
+    throw ConfigError("link_fifo_depth", "must be at most 4096, got " + std::to_string(link_fifo_depth));
+  for (auto [key, v] : {std::pair{"interpolation_latency", interpolation_latency},
+                        std::pair{"gradient_latency", gradient_latency}, std::pair{"shading_latency", shading_latency},
+                        std::pair{"compositing_latency", compositing_latency}})
+    if (v < 1 || v > 64) throw ConfigError(key, "must be in 1..64 cycles, got " + std::to_string(v));
+  if (!(stall_rate >= 0 && stall_rate < 1)) throw ConfigError("stall_rate", "must be in [0, 1)");
+  memory.validate();
+  // A watchdog shorter than a legitimate wait stopped valid runs with an
+  // internal error (found writing fuzz_hw_config: a 7.9 MHz memory, or
+  // stall_rate 0.99, with watchdog_cycles 100).
+  const uint64_t need = min_watchdog_cycles();
+  if (watchdog_cycles < need)
+    throw ConfigError("watchdog_cycles", "must be >= " + std::to_string(need) +
+                                             " for these memory timings, clocks and stall_rate (the longest wait "
+                                             "they allow without progress), got " + std::to_string(watchdog_cycles));
+}
+
+uint64_t HwConfig::min_watchdog_cycles() const {
+  const SdramConfig& m = memory;
+  uint64_t wait = 1;  // ideal memory: the next cycle
+  if (!m.ideal) {
+    // Memory cycles, from a request reaching the head of its queue to its
+    // last beat: a refresh falling due (every open bank to close: tRAS or
+    // the last burst, one PRECHARGE a cycle; tRC; REFRESH; tRFC), twice in
+    // a row (a refresh can run late into the next interval), then a row
+    // conflict (PRECHARGE after tRAS, tRP, ACTIVATE after tRC and tRRD,
+    // tRCD), the READ after tCCD or the data bus, tCL and the burst.
+    const uint64_t beats = m.beat_cycles();
+    const uint64_t refresh = m.t_refi ? uint64_t(m.t_ras) + beats + m.banks + m.t_rc + m.t_rfc : 0;
+    const uint64_t read = uint64_t(m.t_ras) + m.t_rp + m.t_rc + m.t_rrd + m.t_rcd + std::max<uint64_t>(m.t_ccd, beats) +
+                          m.t_cl + beats;
+    const uint64_t mem = 2 * refresh + read;
+    // In pipeline cycles (rounded up), and two for the crossing and the delivery.
+    wait = (mem * m.pipe_ratio() + m.mem_ratio() - 1) / m.mem_ratio() + 2;
+  }
+  // A ray state through the section memory (160 bits at section_memory_bits a
+  // cycle): the compositor's mover makes progress once per state.
+  wait = std::max<uint64_t>(wait, (160 + uint64_t(std::max(section_memory_bits, 1)) - 1) /
+                                      uint64_t(std::max(section_memory_bits, 1)) + 2);
+  // No unit moving for n cycles at stall rate r has probability r^n, below
+  // e^-50 for n = 50 / (1 - r).
+  const double stalls = stall_rate > 0 ? std::ceil(50.0 / (1.0 - stall_rate)) : 0.0;
+  const uint64_t stall_cycles = stalls < 1e15 ? uint64_t(stalls) : uint64_t(1e15);
+  return std::max<uint64_t>(100, wait + stall_cycles);
+}
 
 HwConfig parse_hw_config(const std::string& text, const std::string& origin,
                          const std::vector<std::string>& overrides) {
