@@ -19,6 +19,7 @@ target_link_libraries(vpsim_volume PUBLIC vpsim_input PRIVATE vpsim_nifti vpsim_
 add_library(vpsim_scene STATIC
   scene.cpp          # TOML scene: parse, validate, overrides, resolved output
   toml_text.cpp      # what toml++ may see (a check before every parse)
+  toml_reader.cpp    # the one strict TOML reader: key tables, types, overrides
 )
 target_include_directories(vpsim_scene PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:include/vpsim>)
 target_link_libraries(vpsim_scene PUBLIC vpsim_input tomlplusplus::tomlplusplus)

@@ -1,10 +1,8 @@
 // The scene loader: TOML text + overrides -> a validated Scene, and back.
 //
-// Reading goes through `Table`, a view of one TOML table that records every
-// key it is asked for (pbrt style); a key nobody asked for is unknown. The
-// problems found are collected, not thrown at once, so that an unknown key
-// (often the cause of other complaints) is the one reported; otherwise the
-// first problem in reading order. docs/scene.md lists every key.
+// Reading goes through golden/toml_reader.h's key table, which records every
+// key it is asked for (pbrt style); a key nobody asked for is unknown.
+// docs/scene.md lists every key.
 #include "scene.h"
 
 #include <toml++/toml.h>
@@ -28,7 +26,8 @@
 #include "errors.h"
 #include "golden/input_file.h"
 #include "golden/quote.h"
-#include "toml_text.h"
+#include "golden/toml_reader.h"
+#include "golden/toml_text.h"
 
 namespace vpsim {
 
@@ -107,343 +106,21 @@ namespace {
 
 // ------------------------------------------------------------ text
 
-// The shortest text that reads back as exactly `v` ("0.3", "1e-07", "nan").
-std::string number_text(double v) {
-  char buf[40];
-  auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
-
 std::string toml_float(double v) {
   std::string s = number_text(v);
   if (s.find_first_of(".eni") == std::string::npos) s += ".0";  // "30" -> "30.0"
   return s;
 }
 
-std::string toml_string(const std::string& s) {
-  std::ostringstream os;
-  os << toml::toml_formatter{toml::value<std::string>{s}, toml::format_flags::allow_unicode_strings};
-  return os.str();
-}
-
-template <size_t N>
-std::string list_text(const std::array<double, N>& a, std::string (*fmt)(double) = number_text) {
-  std::string s = "[";
-  for (size_t i = 0; i < N; ++i) s += (i ? ", " : "") + fmt(a[i]);
-  return s + "]";
-}
-
-// One line of TOML-like text for a node, for messages.
-std::string node_text(const toml::node& n) {
-  if (auto* s = n.as_string()) return toml_string(s->get());
-  if (auto* f = n.as_floating_point()) return number_text(f->get());
-  if (auto* a = n.as_array()) {
-    std::string s = "[";
-    for (size_t i = 0; i < a->size(); ++i) s += (i ? ", " : "") + node_text(*a->get(i));
-    return s + "]";
-  }
-  if (auto* t = n.as_table()) {
-    std::string s = "{";
-    for (auto&& [k, v] : *t) s += (s.size() > 1 ? ", " : " ") + std::string(k.str()) + " = " + node_text(v);
-    return s + " }";
-  }
-  std::ostringstream os;  // integers, booleans, dates and times
-  n.visit([&](auto&& v) { os << v; });
-  return os.str();
-}
-
-// "string \"abc\"", "float 2.5", "array [1, 2]": what was found instead.
-std::string describe(const toml::node& n) {
-  static constexpr const char* kind[] = {"nothing", "table",   "array", "string",   "integer",
-                                         "float",   "boolean", "date",  "time", "date-time"};
-  return std::string(kind[static_cast<int>(n.type())]) + " " + quote_input(node_text(n), 40);
-}
-
-size_t edit_distance(std::string_view a, std::string_view b) {  // with transpositions
-  std::vector<std::vector<size_t>> d(a.size() + 1, std::vector<size_t>(b.size() + 1));
-  for (size_t i = 0; i <= a.size(); ++i) d[i][0] = i;
-  for (size_t j = 0; j <= b.size(); ++j) d[0][j] = j;
-  for (size_t i = 1; i <= a.size(); ++i)
-    for (size_t j = 1; j <= b.size(); ++j) {
-      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] != b[j - 1])});
-      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1])
-        d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
-    }
-  return d[a.size()][b.size()];
-}
-
-std::pair<std::string_view, std::string_view> split_last(std::string_view path) {
-  size_t dot = path.rfind('.');
-  if (dot == std::string_view::npos) return {"", path};
-  return {path.substr(0, dot), path.substr(dot + 1)};
-}
-
-// The known key most like `unknown`: a near spelling, or the same name in another table.
-std::string closest_key(const std::string& unknown, const std::vector<std::string>& known) {
-  auto [parent, leaf] = split_last(unknown);
-  size_t best = std::max<size_t>(1, leaf.size() / 3) + 1;
-  std::string found;
-  for (const auto& k : known) {
-    auto [kparent, kleaf] = split_last(k);
-    size_t d = std::min(edit_distance(unknown, k), edit_distance(leaf, kleaf) + (parent != kparent));
-    if (d < best) {
-      best = d;
-      found = k;
-    }
-  }
-  return found;
-}
-
 // ------------------------------------------------------------ reading
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kMaxShadingCoefficient = 1000;
 
-// An allowed interval of numbers.
-struct Bound {
-  double lo = -kInf, hi = kInf;
-  bool lo_open = false;
-  bool ok(double v) const { return (lo_open ? v > lo : v >= lo) && v <= hi; }
-  std::string text() const {
-    if (hi == kInf) return (lo_open ? "> " : ">= ") + number_text(lo);
-    return "in [" + number_text(lo) + ", " + number_text(hi) + "]";
-  }
-};
-constexpr Bound kAny{};
-Bound in(double lo, double hi) { return {lo, hi, false}; }
-Bound above(double lo) { return {lo, kInf, true}; }
-Bound at_least(double lo) { return {lo, kInf, false}; }
+using Table = TomlTable;
 
-std::optional<double> as_number(const toml::node& n) {  // integers are numbers too
-  if (auto* f = n.as_floating_point()) return f->get();
-  if (auto* i = n.as_integer()) return double(i->get());
-  return std::nullopt;
-}
-
-class Table;
-
-// What one parse knows: where the text came from, every key looked for, and the problems.
-struct Context {
-  std::string origin;
-  std::vector<std::pair<std::string, std::string>> overrides;  // dotted path, override text
-  std::vector<std::string> known;                              // every key looked for
-  struct Record {
-    const toml::table* table;
-    std::string path;
-    std::set<std::string, std::less<>> used;
-  };
-  std::list<Record> records;  // every table read (stable addresses)
-  std::optional<std::string> first_error;
-
-  Table open(const toml::table* t, std::string path);
-
-  std::string where(const std::string& key) const {
-    std::string s = quote_input(origin);
-    for (auto it = overrides.rbegin(); it != overrides.rend(); ++it)
-      if (key == it->first || key.starts_with(it->first + ".")) {
-        s += " (" + override_label(it->second) + ")";
-        break;
-      }
-    return s + ": " + quote_input(key) + ": ";
-  }
-  void error(const std::string& key, const std::string& msg) {
-    if (!first_error) first_error = where(key) + msg;
-  }
-
-  // Throws the first unknown key, else the first other problem.
-  void throw_if_any() const {
-    for (const auto& r : records) {
-      if (!r.table) continue;
-      for (auto&& [k, v] : *r.table) {
-        if (r.used.count(k.str())) continue;
-        std::string key = r.path.empty() ? std::string(k.str()) : r.path + "." + std::string(k.str());
-        std::string msg = where(key) + "unknown key";
-        // A long key is no typo (and the edit distance is quadratic in it).
-        std::string near = key.size() <= 128 ? closest_key(key, known) : std::string();
-        if (!near.empty()) msg += "; did you mean " + near + "?";
-        fail_input(msg);
-      }
-    }
-    if (first_error) fail_input(*first_error);
-  }
-};
-
-// One TOML table (possibly absent: then every key takes its default).
-class Table {
- public:
-  Table(Context& cx, Context::Record& rec) : cx_(&cx), rec_(&rec) {}
-
-  std::string key(std::string_view k) const {
-    return rec_->path.empty() ? std::string(k) : rec_->path + "." + std::string(k);
-  }
-  bool has(std::string_view k) const { return rec_->table && rec_->table->contains(k); }
-  void error(std::string_view k, const std::string& msg) { cx_->error(key(k), msg); }
-  void require(bool ok, std::string_view k, const std::string& what, const std::string& got) {
-    if (!ok) error(k, "must be " + what + ", got " + got);
-  }
-
-  // A finite number within `b`; none when absent (or wrong).
-  std::optional<double> number(std::string_view k, Bound b = kAny) {
-    const toml::node* n = find(k);
-    if (!n) return std::nullopt;
-    auto v = as_number(*n);
-    if (!v || !std::isfinite(*v)) {
-      error(k, std::string(v ? "expected a finite number" : "expected a number") + ", got " + describe(*n));
-      return std::nullopt;
-    }
-    require(b.ok(*v), k, b.text(), number_text(*v));
-    return v;
-  }
-  double number(std::string_view k, double def, Bound b = kAny) { return number(k, b).value_or(def); }
-
-  int64_t integer(std::string_view k, int64_t def, int64_t lo, int64_t hi) {
-    const toml::node* n = find(k);
-    if (!n) return def;
-    auto* i = n->as_integer();
-    if (!i) {
-      error(k, "expected an integer, got " + describe(*n));
-      return def;
-    }
-    require(i->get() >= lo && i->get() <= hi, k,
-            "an integer in " + std::to_string(lo) + ".." + std::to_string(hi), std::to_string(i->get()));
-    return i->get();
-  }
-
-  int64_t integer_of(std::string_view k, int64_t def, std::initializer_list<int64_t> allowed) {
-    int64_t v = integer(k, def, std::numeric_limits<int64_t>::min(), std::numeric_limits<int64_t>::max());
-    std::string list;
-    for (int64_t a : allowed) list += (list.empty() ? "" : ", ") + std::to_string(a);
-    require(std::find(allowed.begin(), allowed.end(), v) != allowed.end(), k, "one of " + list,
-            std::to_string(v));
-    return v;
-  }
-
-  bool boolean(std::string_view k, bool def) {
-    const toml::node* n = find(k);
-    if (!n) return def;
-    if (auto* b = n->as_boolean()) return b->get();
-    error(k, "expected a boolean (true or false), got " + describe(*n));
-    return def;
-  }
-
-  std::string string(std::string_view k, std::string def) {
-    const toml::node* n = find(k);
-    if (!n) return def;
-    auto* s = n->as_string();
-    if (!s) {
-      error(k, "expected a string, got " + describe(*n));
-      return def;
-    }
-    require(!s->get().empty(), k, "a non-empty string", "\"\"");
-    return s->get();
-  }
-
-  template <class E>
-  E choice(std::string_view k, E def) {
-    const toml::node* n = find(k);
-    if (!n) return def;
-    std::string names;
-    for (const auto& [e, name] : EnumNames<E>::list) {
-      if (n->as_string() && n->as_string()->get() == name) return e;
-      names += (names.empty() ? "\"" : ", \"") + std::string(name) + "\"";
-    }
-    error(k, "expected one of " + names + ", got " + describe(*n));
-    return def;
-  }
-
-  // An array of N numbers, each within `b`; none when absent (or wrong).
-  template <size_t N>
-  std::optional<std::array<double, N>> numbers(std::string_view k, Bound b = kAny) {
-    const toml::node* n = find(k);
-    if (!n) return std::nullopt;
-    auto v = numbers_of<N>(*n);
-    if (!v) {
-      error(k, expected_numbers(N) + ", got " + describe(*n));
-      return std::nullopt;
-    }
-    require(std::all_of(v->begin(), v->end(), [&](double x) { return b.ok(x); }), k,
-            std::to_string(N) + " numbers each " + b.text(), list_text(*v));
-    return v;
-  }
-  template <size_t N>
-  std::array<double, N> numbers(std::string_view k, const std::array<double, N>& def, Bound b = kAny) {
-    return numbers<N>(k, b).value_or(def);
-  }
-
-  // An array of arrays of N numbers; none when absent; `layout` names the N.
-  template <size_t N>
-  std::optional<std::vector<std::array<double, N>>> rows(std::string_view k, const char* layout) {
-    const toml::node* n = find(k);
-    if (!n) return std::nullopt;
-    std::vector<std::array<double, N>> out;
-    auto* a = n->as_array();
-    if (!a) {
-      error(k, "expected an array of " + std::string(layout) + " arrays, got " + describe(*n));
-      return out;
-    }
-    for (size_t i = 0; i < a->size(); ++i) {
-      auto v = numbers_of<N>(*a->get(i));
-      if (!v) cx_->error(key(k) + "." + std::to_string(i),
-                         expected_numbers(N) + " " + layout + ", got " + describe(*a->get(i)));
-      else out.push_back(*v);
-    }
-    return out;
-  }
-
-  Table table(std::string_view k) {
-    const toml::node* n = find(k);
-    const toml::table* t = n ? n->as_table() : nullptr;
-    if (n && !t) error(k, "expected a table, got " + describe(*n));
-    return cx_->open(t, key(k));
-  }
-
-  // An array of tables ([[name]]); none when absent.
-  std::optional<std::vector<Table>> tables(std::string_view k) {
-    const toml::node* n = find(k);
-    if (!n) return std::nullopt;
-    std::vector<Table> out;
-    auto* a = n->as_array();
-    if (!a) {
-      error(k, "expected an array of tables, got " + describe(*n));
-      return out;
-    }
-    for (size_t i = 0; i < a->size(); ++i) {
-      std::string ki = key(k) + "." + std::to_string(i);
-      if (auto* t = a->get(i)->as_table()) out.push_back(cx_->open(t, ki));
-      else cx_->error(ki, "expected a table, got " + describe(*a->get(i)));
-    }
-    return out;
-  }
-
- private:
-  const toml::node* find(std::string_view k) {
-    rec_->used.emplace(k);
-    cx_->known.push_back(key(k));
-    return rec_->table ? rec_->table->get(k) : nullptr;
-  }
-  static std::string expected_numbers(size_t n) {
-    return "expected an array of " + std::to_string(n) + " finite numbers";
-  }
-  template <size_t N>
-  static std::optional<std::array<double, N>> numbers_of(const toml::node& n) {
-    auto* a = n.as_array();
-    if (!a || a->size() != N) return std::nullopt;
-    std::array<double, N> v{};
-    for (size_t i = 0; i < N; ++i) {
-      auto x = as_number(*a->get(i));
-      if (!x || !std::isfinite(*x)) return std::nullopt;
-      v[i] = *x;
-    }
-    return v;
-  }
-
-  Context* cx_;
-  Context::Record* rec_;
-};
-
-Table Context::open(const toml::table* t, std::string path) {
-  records.push_back({t, std::move(path), {}});
-  return Table(*this, records.back());
+template <class E>
+E choice(Table& t, std::string_view k, E def) {
+  return t.choice(k, def, EnumNames<E>::list);
 }
 
 bool is_zero(const Vec3d& v) { return v[0] == 0 && v[1] == 0 && v[2] == 0; }
@@ -496,7 +173,7 @@ void read_view(Table t, Scene::ViewSection& v) {
 }
 
 void read_gradient_modulation(Table t, Scene::ClassificationSection::GradientModulation& g) {
-  g.mode = t.choice("mode", g.mode);
+  g.mode = choice(t, "mode", g.mode);
   g.threshold = t.number("threshold", g.threshold, at_least(0));
   if (auto rows = t.rows<2>("points", "[|gradient|, factor]")) {
     g.points = *rows;
@@ -520,7 +197,7 @@ void read_gradient_modulation(Table t, Scene::ClassificationSection::GradientMod
 }
 
 void read_classification(Table t, Scene::ClassificationSection& c) {
-  c.order = t.choice("order", c.order);
+  c.order = choice(t, "order", c.order);
   auto rows = t.rows<5>("points", "[value, r, g, b, a]");
   c.table_file = t.string("table_file", c.table_file);
   if (rows && t.has("table_file")) {
@@ -575,15 +252,15 @@ void read_shading(Table t, Scene::ShadingSection& s) {
 }
 
 void read_compositing(Table t, Scene::CompositingSection& c) {
-  c.mode = t.choice("mode", c.mode);
+  c.mode = choice(t, "mode", c.mode);
   c.lmip_threshold = t.number("lmip_threshold", c.lmip_threshold, in(0, 1));
   c.early_termination = t.number("early_termination", c.early_termination, in(0, 1));
 }
 
 void read_sampling(Table t, Scene::SamplingSection& s) {
   s.supersampling = int(t.integer_of("supersampling", s.supersampling, {1, 2, 4, 8}));
-  s.interpolation = t.choice("interpolation", s.interpolation);
-  s.gradient = t.choice("gradient", s.gradient);
+  s.interpolation = choice(t, "interpolation", s.interpolation);
+  s.gradient = choice(t, "gradient", s.gradient);
   if (s.interpolation == Interpolation::Nearest && s.supersampling != 1)
     t.error("interpolation", "\"nearest\" requires sampling.supersampling = 1, got " +
                                  std::to_string(s.supersampling));
@@ -591,7 +268,7 @@ void read_sampling(Table t, Scene::SamplingSection& s) {
 
 void read_crop(Table t, Scene::CropSection& c) {
   c.enabled = t.boolean("enabled", c.enabled);
-  c.preset = t.choice("preset", c.preset);
+  c.preset = choice(t, "preset", c.preset);
   c.mask = unsigned(t.integer("mask", c.mask, 0, 0x7ffffff));
   if (c.preset != CropPreset::None) {
     unsigned preset_mask = crop_preset_mask(c.preset);
@@ -621,10 +298,10 @@ void read_clip(Table t, ClipPlane& p) {
   p.distance = t.number("distance", p.distance);
   p.thickness = t.number("thickness", above(0));
   p.falloff = t.number("falloff", p.falloff, at_least(0));
-  p.keep = t.choice("keep", p.keep);
+  p.keep = choice(t, "keep", p.keep);
 }
 
-Scene read_scene(Context& cx, const toml::table& root) {
+Scene read_scene(TomlReader& cx, const toml::table& root) {
   Scene s;
   Table top = cx.open(&root, "");
   read_volume(top.table("volume"), s.volume);
@@ -646,11 +323,6 @@ Scene read_scene(Context& cx, const toml::table& root) {
 }
 
 // ------------------------------------------------------------ overrides
-
-std::string trim(std::string_view s) {
-  size_t b = s.find_first_not_of(" \t"), e = s.find_last_not_of(" \t");
-  return b == std::string_view::npos ? std::string() : std::string(s.substr(b, e - b + 1));
-}
 
 std::optional<size_t> as_index(const std::string& part) {
   auto digit = [](char ch) { return ch >= '0' && ch <= '9'; };
@@ -698,52 +370,24 @@ void insert_at(toml::table& root, const std::vector<std::string>& path, const to
 }
 
 // Applies "dotted.key=value" overrides; records which paths they set.
-void apply_overrides(toml::table& root, const std::vector<std::string>& overrides, Context& cx) {
+void apply_overrides(toml::table& root, const std::vector<std::string>& overrides, TomlReader& cx) {
   for (const std::string& text : overrides) {
-    size_t eq = text.find('=');
-    if (eq == std::string::npos) fail_input(override_label(text) + ": expected dotted.key=value");
-    std::string key = trim(std::string_view(text).substr(0, eq));
-    std::string raw = trim(std::string_view(text).substr(eq + 1));
-    std::vector<std::string> path;
-    for (size_t b = 0;;) {
-      size_t dot = key.find('.', b);
-      path.push_back(trim(std::string_view(key).substr(b, dot == std::string::npos ? dot : dot - b)));
-      if (path.back().empty()) fail_input(override_label(text) + ": empty key or key component");
-      if (dot == std::string::npos) break;
-      b = dot + 1;
-    }
-    // The value as TOML if it is one, else the raw text as a string.
-    toml::table parsed;
-    const std::string doc = "x = " + raw;
+    TomlOverride o;
     try {
-      parsed = toml::parse(toml_safe_text(doc));
-    } catch (const toml::parse_error&) {
-    } catch (const TomlTextError&) {
+      o = parse_override(text);
+    } catch (const TomlOverrideError& e) {
+      fail_input(e.what());
     }
-    if (parsed.size() != 1 || !parsed.contains("x")) {
-      // A number TOML cannot hold is an error, not the string "1e309".
-      if (const std::string why = number_out_of_range(raw); !why.empty())
-        fail_input(override_label(text) + ": " + why);
-      // A TOML string is UTF-8: anything else could not be written back (scene_to_toml).
-      if (!valid_utf8(raw)) fail_input(override_label(text) + ": the value is not valid UTF-8");
-      parsed = toml::table{{"x", raw}};
-    }
-    insert_at(root, path, *parsed.get("x"), text);
-    std::string dotted;
-    for (const auto& p : path) dotted += (dotted.empty() ? "" : ".") + p;
-    cx.overrides.emplace_back(dotted, text);
+    insert_at(root, o.path, o.value(), text);
+    cx.overridden(o.dotted, text);
   }
 }
 
 toml::table parse_toml(const std::string& text, const std::string& origin) {
   try {
-    return toml::parse(toml_safe_text(text), std::string_view(origin));
-  } catch (const TomlTextError& e) {
+    return parse_toml_text(text, origin);
+  } catch (const TomlSyntaxError& e) {
     fail_input(quote_input(origin) + ":" + std::to_string(e.line) + ":" + std::to_string(e.column) + ": " + e.what);
-  } catch (const toml::parse_error& e) {
-    const auto& b = e.source().begin;
-    fail_input(quote_input(origin) + ":" + std::to_string(b.line) + ":" + std::to_string(b.column) + ": " +
-               quote_message(e.description()));
   }
 }
 
@@ -754,8 +398,7 @@ toml::table parse_toml(const std::string& text, const std::string& origin) {
 Scene parse_scene(const std::string& toml_text, const std::string& origin,
                   const std::vector<std::string>& overrides) {
   toml::table root = parse_toml(toml_text, origin);
-  Context cx;
-  cx.origin = origin;
+  TomlReader cx(origin);
   apply_overrides(root, overrides, cx);
   Scene s = read_scene(cx, root);
   cx.throw_if_any();
