@@ -12,6 +12,7 @@
 
 #include "golden/input_file.h"
 #include "golden/quote.h"
+#include "golden/toml_reader.h"
 #include "golden/toml_text.h"
 #include "hwmodel/config_error.h"
 #include "hwmodel/groups.h"
@@ -138,60 +139,28 @@ std::vector<Key> keys_of(HwConfig& c) {
   };
 }
 
-// The text goes through toml_safe_text first (golden/toml_text.h: toml++
-// 3.3.0 has undefined behaviour on some non-ASCII text).
 toml::table parse_text(const std::string& text, const std::string& origin) {
   try {
-    return toml::parse(toml_safe_text(text), std::string_view(origin));
-  } catch (const TomlTextError& e) {
+    return parse_toml_text(text, origin);
+  } catch (const TomlSyntaxError& e) {
     throw ConfigError(origin, std::to_string(e.line) + ":" + std::to_string(e.column) + ": " + e.what);
-  } catch (const toml::parse_error& e) {
-    throw ConfigError(origin, std::to_string(e.source().begin.line) + ":" +
-                                               std::to_string(e.source().begin.column) + ": " +
-                                               quote_message(e.description()));
   }
 }
 
-std::string trim(std::string_view s) {
-  const size_t b = s.find_first_not_of(" \t"), e = s.find_last_not_of(" \t");
-  return b == std::string_view::npos ? std::string() : std::string(s.substr(b, e - b + 1));
-}
-
-// One "key=value" override as a table holding just that key. The key is
-// dotted (each part trimmed), never parsed as TOML; the value is TOML if
-// "x = VALUE" is a TOML document holding x alone, else the text as a string.
-// So no override sets a key other than its own, and none reaches toml++
-// unchecked.
-toml::table parse_override(const std::string& o) {
-  const std::string where = override_label(o);
-  const size_t eq = o.find('=');
-  if (eq == std::string::npos) throw ConfigError(where, "expected key=value");
-  const std::string key = trim(std::string_view(o).substr(0, eq)), raw = trim(std::string_view(o).substr(eq + 1));
-  std::vector<std::string> path;
-  for (size_t b = 0;;) {
-    const size_t dot = key.find('.', b);
-    path.push_back(trim(std::string_view(key).substr(b, dot == std::string::npos ? dot : dot - b)));
-    if (path.back().empty()) throw ConfigError(where, "empty key or key part before '='");
-    if (dot == std::string::npos) break;
-    b = dot + 1;
-  }
-  toml::table value;
+// One "key=value" override (golden/toml_reader.h) as a table holding just that key.
+toml::table override_table(const std::string& text) {
+  TomlOverride o;
   try {
-    value = toml::parse(toml_safe_text("x = " + raw));
-  } catch (const toml::parse_error&) {
-  } catch (const TomlTextError&) {
-  }
-  if (value.size() != 1 || !value.contains("x")) {
-    // A number TOML cannot hold is an error, not the string "1e309".
-    if (const std::string why = number_out_of_range(raw); !why.empty()) throw ConfigError(key, where + ": " + why);
-    if (!valid_utf8(raw)) throw ConfigError(key, where + ": the value is not valid UTF-8");
-    value = toml::table{{"x", raw}};
+    o = parse_override(text);
+  } catch (const TomlOverrideError& e) {
+    if (e.key.empty()) throw ConfigError(e.label, e.problem);
+    throw ConfigError(e.key, e.what());
   }
   toml::table t;
   toml::table* at = &t;
-  for (size_t i = 0; i + 1 < path.size(); ++i)
-    at = at->insert_or_assign(path[i], toml::table{}).first->second.as_table();
-  at->insert_or_assign(path.back(), *value.get("x"));
+  for (size_t i = 0; i + 1 < o.path.size(); ++i)
+    at = at->insert_or_assign(o.path[i], toml::table{}).first->second.as_table();
+  at->insert_or_assign(o.path.back(), o.value());
   return t;
 }
 
@@ -282,13 +251,17 @@ HwConfig parse_hw_config(const std::string& text, const std::string& origin,
         // "memory = 5": a table's name given a value.
         const bool is_table = std::any_of(keys.begin(), keys.end(), [&n = name](const Key& x) { return x.name.rfind(n + ".", 0) == 0; });
         if (is_table) throw ConfigError(name, where + "expected a table ([" + name + "] or " + name + ".KEY = ...), got " + std::string(toml_type_name(*node)));
-        throw ConfigError(name, where + "unknown key (docs/hwmodel.md lists the keys)");
+        std::vector<std::string> known;
+        for (const Key& x : keys) known.push_back(x.name);
+        const std::string near = closest_key(name, known);
+        throw ConfigError(name, where + "unknown key" + (near.empty() ? "" : "; did you mean " + near + "?") +
+                                    " (docs/hwmodel.md lists the keys)");
       }
       k->read(*node, where);
     }
   };
   apply(parse_text(text, origin), quote_input(origin) + ": ");
-  for (const std::string& o : overrides) apply(parse_override(o), override_label(o) + ": ");
+  for (const std::string& o : overrides) apply(override_table(o), override_label(o) + ": ");
   c.validate();
   return c;
 }
