@@ -1,10 +1,7 @@
 // Comparison sets of `vpsim fps`: tools/fps_set.h.
 #include "tools/fps_set.h"
 
-#include <toml++/toml.h>
-
 #include <algorithm>
-#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <set>
@@ -13,7 +10,7 @@
 #include "golden/errors.h"
 #include "golden/input_file.h"
 #include "golden/quote.h"
-#include "golden/toml_text.h"
+#include "golden/toml_reader.h"
 #include "hwmodel/preset_dir.h"
 
 namespace vpsim {
@@ -27,67 +24,24 @@ std::string relative_to(const std::string& file, const std::string& set_path) {
   return (fs::path(set_path).parent_path() / file).lexically_normal().string();
 }
 
-class SetReader {
- public:
-  explicit SetReader(std::string path) : path_(std::move(path)) {}
+// `s` in double quotes, escaped.
+std::string in_quotes(const std::string& s) {
+  std::string q = "\"";
+  q += quote_input(s);
+  q += '"';
+  return q;
+}
 
-  [[noreturn]] void fail(const std::string& key, const std::string& problem) const {
-    fail_input(quote_input(path_) + ": " + quote_input(key) + ": " + problem);
+// A set file's list of "key=value" overrides; none when absent.
+std::vector<std::string> key_values(TomlTable& t, const char* key) {
+  std::vector<std::string> out = t.strings(key).value_or(std::vector<std::string>{});
+  for (size_t i = 0; i < out.size(); ++i) {
+    const size_t eq = out[i].find('=');
+    if (eq == std::string::npos || eq == 0)
+      t.reader().error(t.reader().item(t.key(key), i), "expected key=value, got \"" + quote_input(out[i]) + "\"");
   }
-
-  void only_keys(const toml::table& t, const std::string& where, std::initializer_list<const char*> allowed) const {
-    for (const auto& [k, v] : t) {
-      const std::string key(k.str());
-      if (std::none_of(allowed.begin(), allowed.end(), [&](const char* a) { return key == a; })) {
-        std::string list;
-        for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
-        fail(where + key, "unknown key (expected one of: " + list + ")");
-      }
-    }
-  }
-
-  std::string string(const toml::table& t, const std::string& where, const char* key, bool required) const {
-    const toml::node* n = t.get(key);
-    if (!n) {
-      if (required) fail(where + key, "missing (required)");
-      return {};
-    }
-    if (!n->is_string()) fail(where + key, "expected a string");
-    const std::string s = *n->value<std::string>();
-    if (required && s.empty()) fail(where + key, "must not be empty");
-    return s;
-  }
-
-  std::vector<std::string> strings(const toml::table& t, const std::string& where, const char* key) const {
-    std::vector<std::string> out;
-    const toml::node* n = t.get(key);
-    if (!n) return out;
-    const toml::array* a = n->as_array();
-    if (!a) fail(where + key, "expected an array of \"key=value\" strings");
-    for (size_t i = 0; i < a->size(); ++i) {
-      const toml::node& e = *a->get(i);
-      const std::string at = where + key + "[" + std::to_string(i) + "]";
-      if (!e.is_string()) fail(at, "expected a \"key=value\" string");
-      const std::string s = *e.value<std::string>();
-      const size_t eq = s.find('=');
-      if (eq == std::string::npos || eq == 0) fail(at, "expected key=value, got \"" + quote_input(s) + "\"");
-      out.push_back(s);
-    }
-    return out;
-  }
-
-  std::optional<double> positive(const toml::table& t, const std::string& where, const char* key) const {
-    const toml::node* n = t.get(key);
-    if (!n) return std::nullopt;
-    const auto v = n->value<double>();
-    if (!(n->is_integer() || n->is_floating_point()) || !v || !std::isfinite(*v) || !(*v > 0))
-      fail(where + key, "expected a positive number");
-    return *v;
-  }
-
- private:
-  std::string path_;
-};
+  return out;
+}
 
 std::string set_path_of(const std::string& set) {
   if (set.find('/') == std::string::npos && set.find(".toml") == std::string::npos)
@@ -111,78 +65,81 @@ FpsSet parse_set(const std::string& text, const std::string& name, const std::st
   s.path = path;
   toml::table t;
   try {
-    t = toml::parse(toml_safe_text(text), std::string_view(s.path));
-  } catch (const TomlTextError& e) {
+    t = parse_toml_text(text, s.path);
+  } catch (const TomlSyntaxError& e) {
     fail_input(quote_input(s.path) + ":" + std::to_string(e.line) + ":" + std::to_string(e.column) + ": " + e.what);
-  } catch (const toml::parse_error& e) {
-    fail_input(quote_input(s.path) + ":" + std::to_string(e.source().begin.line) + ":" +
-               std::to_string(e.source().begin.column) + ": " + quote_message(e.description()));
   }
-  const SetReader r(s.path);
-  r.only_keys(t, "", {"description", "volume", "entries", "published"});
-  s.description = r.string(t, "", "description", false);
-  s.volume = r.string(t, "", "volume", false);
+  TomlReader cx(s.path, /*bracket_index=*/true);
+  TomlTable top = cx.open(&t, "");
+  s.description = top.string("description", "", true);
+  s.volume = top.string("volume", "", true);
   if (!s.volume.empty() && !is_builtin_spec(s.volume)) s.volume = relative_to(s.volume, s.path);
+  const toml::node* entries_node = top.find("entries");
+  const toml::node* published = top.find("published");
 
-  const toml::array* entries = t["entries"].as_array();
-  if (!t.get("entries")) r.fail("entries", "missing: an array of { name = ..., hw = ... } tables");
-  if (!entries || entries->empty()) r.fail("entries", "expected a non-empty array of { name = ..., hw = ... } tables");
+  if (!entries_node) top.fail("entries", "missing: an array of { name = ..., hw = ... } tables");
+  const toml::array* entries = entries_node->as_array();
+  if (!entries || entries->empty()) top.fail("entries", "expected a non-empty array of { name = ..., hw = ... } tables");
   std::set<std::string> names;
   for (size_t i = 0; i < entries->size(); ++i) {
-    const std::string where = "entries[" + std::to_string(i) + "].";
-    const toml::table* e = entries->get(i)->as_table();
-    if (!e) r.fail("entries[" + std::to_string(i) + "]", "expected a table { name = ..., hw = ... }");
-    r.only_keys(*e, where, {"name", "hw", "hw_overrides", "scene", "volume", "note"});
+    const std::string at = cx.item("entries", i);
+    const toml::table* et = entries->get(i)->as_table();
+    if (!et) cx.fail(at, "expected a table { name = ..., hw = ... }");
+    TomlTable e = cx.open(et, at);
     Entry x;
-    x.name = r.string(*e, where, "name", true);
-    if (!valid_entry_name(x.name))
-      r.fail(where + "name", "\"" + quote_input(x.name) + "\" is not a file name of letters, digits, '-', '_', '.' (64 at most)");
-    if (!names.insert(x.name).second) r.fail(where + "name", "\"" + quote_input(x.name) + "\" names two entries");
-    x.hw = r.string(*e, where, "hw", true);
+    x.name = e.required_string("name");
+    if (!x.name.empty() && !valid_entry_name(x.name))
+      e.error("name", in_quotes(x.name) + " is not a file name of letters, digits, '-', '_', '.' (64 at most)");
+    else if (!x.name.empty() && !names.insert(x.name).second)
+      e.error("name", in_quotes(x.name) + " names two entries");
+    x.hw = e.required_string("hw");
     if (x.hw.find('/') != std::string::npos || x.hw.find(".toml") != std::string::npos)
       x.hw = relative_to(x.hw, s.path);
-    x.hw_overrides = r.strings(*e, where, "hw_overrides");
-    x.scene = r.strings(*e, where, "scene");
-    x.volume = r.string(*e, where, "volume", false);
+    x.hw_overrides = key_values(e, "hw_overrides");
+    x.scene = key_values(e, "scene");
+    x.volume = e.string("volume", "", true);
     if (!x.volume.empty() && !is_builtin_spec(x.volume)) x.volume = relative_to(x.volume, s.path);
-    x.note = r.string(*e, where, "note", false);
+    x.note = e.string("note", "", true);
     s.entries.push_back(std::move(x));
   }
 
-  if (const toml::node* p = t.get("published")) {
-    const toml::array* list = p->as_array();
-    if (!list) r.fail("published", "expected an array of tables ([[published]])");
+  if (published) {
+    const toml::array* list = published->as_array();
+    if (!list) top.fail("published", "expected an array of tables ([[published]])");
     for (size_t i = 0; i < list->size(); ++i) {
-      const std::string where = "published[" + std::to_string(i) + "].";
-      const toml::table* f = list->get(i)->as_table();
-      if (!f) r.fail("published[" + std::to_string(i) + "]", "expected a table");
-      r.only_keys(*f, where, {"entry", "dims", "fps", "samples_per_s", "tag", "source"});
-      const std::string entry = r.string(*f, where, "entry", true);
+      const std::string at = cx.item("published", i);
+      const toml::table* ft = list->get(i)->as_table();
+      if (!ft) cx.fail(at, "expected a table");
+      TomlTable f = cx.open(ft, at);
+      const std::string entry = f.required_string("entry");
       auto e = std::find_if(s.entries.begin(), s.entries.end(), [&](const Entry& x) { return x.name == entry; });
-      if (e == s.entries.end()) r.fail(where + "entry", "\"" + quote_input(entry) + "\" is not the name of an entry");
+      if (!entry.empty() && e == s.entries.end())
+        f.error("entry", in_quotes(entry) + " is not the name of an entry");
       Published pub;
-      if (const toml::node* d = f->get("dims")) {
+      if (const toml::node* d = f.find("dims")) {
         const toml::array* a = d->as_array();
-        if (!a || a->size() != 3) r.fail(where + "dims", "expected [x, y, z] voxels");
         std::array<int, 3> dims{};
-        for (size_t k = 0; k < 3; ++k) {
-          const auto v = a->get(k)->value<int64_t>();
-          if (!a->get(k)->is_integer() || !v || *v < 1 || *v > 65536)
-            r.fail(where + "dims", "expected [x, y, z] positive integers");
-          dims[k] = int(*v);
+        bool ok = a && a->size() == 3;
+        for (size_t k = 0; ok && k < 3; ++k) {
+          const toml::value<int64_t>* v = a->get(k)->as_integer();
+          ok = v && v->get() >= 1 && v->get() <= 65536;
+          if (ok) dims[k] = int(v->get());
         }
+        if (!ok) f.error("dims", "expected [x, y, z] voxels, each an integer in 1..65536, got " + describe(*d));
         pub.dims = dims;
       }
-      pub.fps = r.positive(*f, where, "fps");
-      pub.samples_per_s = r.positive(*f, where, "samples_per_s");
-      if (!pub.fps && !pub.samples_per_s) r.fail(where + "fps", "give fps or samples_per_s (or both)");
-      pub.tag = r.string(*f, where, "tag", true);
+      pub.fps = f.number("fps", above(0));
+      pub.samples_per_s = f.number("samples_per_s", above(0));
+      if (!f.has("fps") && !f.has("samples_per_s")) f.error("fps", "give fps or samples_per_s (or both)");
+      pub.tag = f.required_string("tag");
       static const std::set<std::string> kTags = {"S", "R", "I", "?", "S/I", "R/I"};
-      if (!kTags.count(pub.tag)) r.fail(where + "tag", "\"" + quote_input(pub.tag) + "\" is not one of S, R, I, ?, S/I, R/I");
-      pub.source = r.string(*f, where, "source", true);
-      e->published.push_back(std::move(pub));
+      if (!pub.tag.empty() && !kTags.count(pub.tag))
+        f.error("tag", in_quotes(pub.tag) + " is not one of S, R, I, ?, S/I, R/I");
+      pub.source = f.required_string("source");
+      if (e != s.entries.end()) e->published.push_back(std::move(pub));
     }
   }
+  cx.throw_if_any();
   return s;
 }
 
