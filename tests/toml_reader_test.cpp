@@ -4,26 +4,18 @@
 #include <gtest/gtest.h>
 
 #include <cstdint>
-#include <functional>
 #include <string>
 #include <vector>
 
 #include "golden/errors.h"
+#include "tests/input_error.h"
 #include "hwmodel/hw_config.h"
 #include "tools/fps_set.h"
 
 namespace vpsim {
 namespace {
 
-std::string input_error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no error";
-  return {};
-}
+using test::input_error_of;
 
 TEST(TomlReader, OverrideValueIsTomlOrElseAString) {
   EXPECT_EQ(parse_override(" view . width = 4 ").dotted, "view.width");
