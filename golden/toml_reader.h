@@ -1,10 +1,10 @@
 // The one strict reader of vpsim's TOML files (scenes, hardware configs, fps
-// set files): the text through toml_safe_text then toml++, the -p/-H override
-// parser, and a key table that records every key asked for, so that a key
-// nobody asked for is unknown and is reported with the nearest known key.
-// Types are strict (an integer is no float, a string no number), numbers
-// finite, integers range-checked without wrapping; every message is one line
-// "ORIGIN: KEY: problem".
+// set files; a new kind of TOML file reads through it too): the text through
+// toml_safe_text then toml++, the -p/-H override parser, and a key table that
+// records every key asked for, so that a key nobody asked for is unknown and
+// is reported with the nearest known key. Types are strict (an integer is no
+// float, a string no number), numbers finite, integers range-checked without
+// wrapping; every message is one line "ORIGIN: KEY: problem".
 #pragma once
 
 #include <toml++/toml.h>
