@@ -31,6 +31,11 @@ endif()
 
 include(cmake/Dependencies.cmake)
 
+# Every library of the project includes from the source root ("golden/frame/frame.h").
+function(vpsim_library_includes lib)
+  target_include_directories(${lib} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:include/vpsim>)
+endfunction()
+
 enable_testing()
 add_subdirectory(sim)
 add_subdirectory(golden)

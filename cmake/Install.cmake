@@ -4,7 +4,8 @@
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
-set(_libs vpsim_sim vpsim_input vpsim_volume vpsim_scene vpsim_golden vpsim_hwmodel vpsim_outputs vpsim_nifti vpsim_teem)
+set(_libs vpsim_sim vpsim_input vpsim_volumes vpsim_scene vpsim_arith vpsim_frame vpsim_golden vpsim_hwmodel
+          vpsim_files vpsim_images vpsim_summaries vpsim_traces vpsim_nifti vpsim_teem)
 foreach(_lib IN LISTS _libs)
   string(REPLACE "vpsim_" "" _name ${_lib})
   set_target_properties(${_lib} PROPERTIES EXPORT_NAME ${_name})

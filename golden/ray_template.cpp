@@ -1,7 +1,7 @@
 // Ray templates: the voxelised ray (0, 0) in the frame's fixed-point geometry.
 #include "golden/ray_template.h"
 
-#include "golden/errors.h"
+#include "golden/input/errors.h"
 
 namespace vpsim {
 

@@ -6,7 +6,7 @@
 #include <array>
 #include <vector>
 
-#include "frame.h"
+#include "golden/frame/frame.h"
 
 namespace vpsim {
 

@@ -3,7 +3,7 @@
 // three rows of samples so that x/y neighbours are computed once. Every
 // number comes from an arith.h function with operands in a fixed order, so
 // the band split (and the thread count) cannot change a bit.
-#include "raycaster.h"
+#include "golden/raycaster.h"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -13,9 +13,9 @@
 #include <chrono>
 #include <optional>
 
-#include "errors.h"
-#include "memory_error.h"
-#include "sample_ops.h"
+#include "golden/input/errors.h"
+#include "golden/input/memory_error.h"
+#include "golden/arith/sample_ops.h"
 
 namespace vpsim {
 namespace {

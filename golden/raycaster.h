@@ -8,10 +8,10 @@
 
 #include <vector>
 
-#include "frame.h"
-#include "image.h"
-#include "sample_ops.h"
-#include "volume.h"
+#include "golden/frame/frame.h"
+#include "golden/frame/image.h"
+#include "golden/arith/sample_ops.h"
+#include "golden/volumes/volume.h"
 
 namespace vpsim {
 

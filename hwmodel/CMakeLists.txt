@@ -13,7 +13,7 @@ add_library(vpsim_hwmodel STATIC
   hw_config.cpp                   # HwConfig from TOML presets and overrides, and back; its validation
   preset_dir.cpp                  # where the presets are: installed, build tree, or $VPSIM_PRESET_DIR
 )
-target_include_directories(vpsim_hwmodel PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:include/vpsim>)
-target_link_libraries(vpsim_hwmodel PUBLIC vpsim_sim vpsim_golden PRIVATE tomlplusplus::tomlplusplus)
+vpsim_library_includes(vpsim_hwmodel)
+target_link_libraries(vpsim_hwmodel PUBLIC vpsim_sim vpsim_frame PRIVATE tomlplusplus::tomlplusplus)
 set_source_files_properties(preset_dir.cpp PROPERTIES
                             COMPILE_DEFINITIONS VPSIM_SOURCE_PRESET_DIR="${CMAKE_CURRENT_SOURCE_DIR}/presets")

@@ -6,7 +6,7 @@
 #include <iterator>
 #include <numeric>
 
-#include "golden/errors.h"
+#include "golden/input/errors.h"
 #include "hwmodel/chip_parts.h"
 #include "hwmodel/compositor.h"
 #include "hwmodel/config_error.h"

@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "golden/frame.h"
-#include "golden/image.h"
-#include "golden/volume.h"
+#include "golden/frame/frame.h"
+#include "golden/frame/image.h"
+#include "golden/volumes/volume.h"
 #include "hwmodel/hw_config.h"
 #include "sim/stats.h"
 

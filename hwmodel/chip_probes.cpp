@@ -3,7 +3,7 @@
 // accessors, between cycles.
 #include <algorithm>
 
-#include "golden/errors.h"
+#include "golden/input/errors.h"
 #include "hwmodel/chip_parts.h"
 #include "hwmodel/cycle_bound.h"
 

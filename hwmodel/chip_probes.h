@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "golden/frame.h"
+#include "golden/frame/frame.h"
 #include "hwmodel/hw_config.h"
 #include "hwmodel/stage.h"
 #include "sim/probe.h"

@@ -4,7 +4,7 @@
 #include <bit>
 #include <limits>
 
-#include "golden/errors.h"
+#include "golden/input/errors.h"
 #include "hwmodel/config_error.h"
 
 namespace vpsim::hw {

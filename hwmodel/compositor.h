@@ -25,8 +25,8 @@
 #include <optional>
 #include <vector>
 
-#include "golden/image.h"
-#include "golden/sample_ops.h"
+#include "golden/frame/image.h"
+#include "golden/arith/sample_ops.h"
 #include "hwmodel/groups.h"
 #include "hwmodel/sections.h"
 #include "hwmodel/stage.h"

@@ -7,7 +7,7 @@
 #include <string>
 #include <utility>
 
-#include "golden/errors.h"
+#include "golden/input/errors.h"
 
 namespace vpsim::hw {
 

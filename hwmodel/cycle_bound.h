@@ -6,7 +6,7 @@
 
 #include <cstdint>
 
-#include "golden/frame.h"
+#include "golden/frame/frame.h"
 #include "hwmodel/hw_config.h"
 
 namespace vpsim::hw {

@@ -16,7 +16,7 @@
 #include <cstdint>
 #include <type_traits>
 
-#include "golden/arith.h"
+#include "golden/arith/arith.h"
 
 namespace vpsim::hw {
 

@@ -10,10 +10,10 @@
 #include <sstream>
 #include <string_view>
 
-#include "golden/input_file.h"
-#include "golden/quote.h"
-#include "golden/toml_reader.h"
-#include "golden/toml_text.h"
+#include "golden/input/input_file.h"
+#include "golden/input/quote.h"
+#include "golden/input/toml_reader.h"
+#include "golden/input/toml_text.h"
 #include "hwmodel/config_error.h"
 #include "hwmodel/groups.h"
 #include "hwmodel/hw_config.h"
@@ -147,7 +147,7 @@ toml::table parse_text(const std::string& text, const std::string& origin) {
   }
 }
 
-// One "key=value" override (golden/toml_reader.h) as a table holding just that key.
+// One "key=value" override (golden/input/toml_reader.h) as a table holding just that key.
 toml::table override_table(const std::string& text) {
   TomlOverride o;
   try {

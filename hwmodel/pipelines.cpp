@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "golden/errors.h"
+#include "golden/input/errors.h"
 
 namespace vpsim::hw {
 namespace {

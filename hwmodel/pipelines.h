@@ -3,7 +3,7 @@
 // ring, lerp in j over a beam FIFO, lerp between slices), gradient estimation
 // (beam FIFOs in j, the ring in i), classification/shading, and compositing
 // (hwmodel/compositor.h). Every value is computed by the golden's functions
-// (golden/arith.h, golden/sample_ops.h) with the operands the golden uses.
+// (golden/arith/arith.h, golden/arith/sample_ops.h) with the operands the golden uses.
 // Each stage is a template on P, the lane count, and C, whether its groups
 // carry pre-classified colours (hwmodel/groups.h); the definitions live in
 // pipelines.cpp, instantiated for every P of kLaneCounts and both C.
@@ -12,8 +12,8 @@
 #include <optional>
 #include <vector>
 
-#include "golden/frame.h"
-#include "golden/sample_ops.h"
+#include "golden/frame/frame.h"
+#include "golden/arith/sample_ops.h"
 #include "hwmodel/groups.h"
 #include "hwmodel/slice_memory.h"
 #include "hwmodel/stage.h"
@@ -141,7 +141,7 @@ class Shader {
       : frame_(frame), sections_(sections),
         alpha_(ops::alpha_mode(frame.mode) && frame.order != ClassifyOrder::Preintegrated),
         cropped_(frame.crop || !frame.clips.empty()) {}
-  // Flattened: the per-sample operations (golden/sample_ops.h) inline into the lane loop.
+  // Flattened: the per-sample operations (golden/arith/sample_ops.h) inline into the lane loop.
   [[gnu::flatten]] void tick(sim::Fifo<GradientGroup<P, C>>& in, sim::Fifo<ShadedGroup<P>>& out);
   Activity activity;
   uint64_t lut_reads = 0, shaded = 0;

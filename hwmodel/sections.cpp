@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <climits>
 
-#include "golden/errors.h"
+#include "golden/input/errors.h"
 
 namespace vpsim::hw {
 

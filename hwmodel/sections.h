@@ -9,7 +9,7 @@
 
 #include <vector>
 
-#include "golden/frame.h"
+#include "golden/frame/frame.h"
 
 namespace vpsim::hw {
 

@@ -5,7 +5,7 @@
 #include <string>
 #include <type_traits>
 
-#include "golden/errors.h"
+#include "golden/input/errors.h"
 
 namespace vpsim::hw {
 

@@ -24,7 +24,7 @@
 #include <utility>
 #include <vector>
 
-#include "golden/frame.h"
+#include "golden/frame/frame.h"
 #include "hwmodel/hw_config.h"
 #include "hwmodel/sections.h"
 #include "hwmodel/voxel_memory/voxel_memory.h"

@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <string>
 
-#include "golden/frame.h"
+#include "golden/frame/frame.h"
 #include "sim/fifo.h"
 #include "sim/registry.h"
 #include "sim/stall.h"

@@ -5,4 +5,4 @@ add_library(vpsim_sim STATIC
   registry.cpp   # Registry: components for dumps, their counters into Stats
   watchdog.cpp   # Watchdog: no-progress detection with the registry's dump
 )
-target_include_directories(vpsim_sim PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}> $<INSTALL_INTERFACE:include/vpsim>)
+vpsim_library_includes(vpsim_sim)

@@ -18,11 +18,11 @@
 #include <random>
 #include <vector>
 
-#include "golden/arith.h"
-#include "golden/frame.h"
-#include "golden/sample_ops.h"
-#include "golden/transfer.h"
-#include "golden/warp.h"
+#include "golden/arith/arith.h"
+#include "golden/frame/frame.h"
+#include "golden/arith/sample_ops.h"
+#include "golden/arith/transfer.h"
+#include "golden/frame/warp.h"
 
 namespace vpsim {
 namespace {

@@ -1,6 +1,6 @@
 // The shared scalar arithmetic (arith.h), the transfer-function tables
 // (transfer.cpp) and the 2D warp (warp.cpp).
-#include "golden/arith.h"
+#include "golden/arith/arith.h"
 
 #include <gtest/gtest.h>
 
@@ -11,9 +11,9 @@
 #include <random>
 #include <string>
 
-#include "golden/errors.h"
-#include "golden/transfer.h"
-#include "golden/warp.h"
+#include "golden/input/errors.h"
+#include "golden/arith/transfer.h"
+#include "golden/frame/warp.h"
 
 namespace vpsim {
 namespace {

@@ -20,7 +20,7 @@
 #include <gtest/gtest.h>
 
 #include "tests/command_util.h"
-#include "traces/image_io.h"
+#include "traces/images/image_io.h"
 
 namespace {
 

@@ -4,8 +4,8 @@
 #include <cmath>
 #include <random>
 
-#include "golden/errors.h"
-#include "golden/frame.h"
+#include "golden/input/errors.h"
+#include "golden/frame/frame.h"
 #include "golden/raycaster.h"
 
 namespace vpsim {

@@ -66,7 +66,7 @@ TEST(FuzzRegression, Scene) { replay_all("fuzz_scene", vpsim::fuzz::scene); }
 TEST(FuzzRegression, HwConfig) { replay_all("fuzz_hw_config", vpsim::fuzz::hw_config); }
 
 // The Teem hazards that vpsim validates before Teem sees a header
-// (golden/volume_nrrd.cpp): each is refused with an InputError naming it.
+// (golden/volumes/volume_nrrd.cpp): each is refused with an InputError naming it.
 TEST(FuzzRegression, NrrdDataFileFieldsAreValidated) {
   const vpsim::fuzz::Scratch& s = vpsim::fuzz::Scratch::get();
   const std::string head = "NRRD0004\ntype: uchar\ndimension: 3\nsizes: 2 2 2\nencoding: raw\n";
@@ -107,7 +107,7 @@ TEST(FuzzRegression, NrrdDataFileFieldsAreValidated) {
   }
 }
 
-// The text vpsim checks before toml++ 3.3.0 sees it (golden/toml_text.h
+// The text vpsim checks before toml++ 3.3.0 sees it (golden/input/toml_text.h
 // toml_safe_text): non-ASCII outside strings and comments is a syntax error
 // of ours, valid TOML keeps its meaning, overrides must be UTF-8.
 TEST(FuzzRegression, SceneTextIsCheckedBeforeToml) {

@@ -12,9 +12,9 @@
 #include <string>
 #include <vector>
 
-#include "golden/errors.h"
+#include "golden/input/errors.h"
 #include "golden/ray_template.h"
-#include "golden/transfer.h"
+#include "golden/arith/transfer.h"
 #include "tests/reference/image_order.h"
 #include "tests/test_util.h"
 

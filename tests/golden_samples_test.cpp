@@ -27,7 +27,7 @@
 #include <set>
 #include <string>
 
-#include "golden/sample_ops.h"
+#include "golden/arith/sample_ops.h"
 #include "tests/reference/image_order.h"
 #include "tests/test_util.h"
 

@@ -9,11 +9,11 @@
 #include <sstream>
 #include <typeinfo>
 
-#include "golden/builtin.h"
-#include "golden/frame.h"
-#include "golden/quote.h"
+#include "golden/volumes/builtin.h"
+#include "golden/frame/frame.h"
+#include "golden/input/quote.h"
 #include "golden/raycaster.h"
-#include "golden/scene.h"
+#include "golden/scene/scene.h"
 #include "hwmodel/chip.h"
 #include "hwmodel/config_error.h"
 #include "hwmodel/cycle_bound.h"
@@ -205,7 +205,7 @@ TEST(HwConfigText, IntegersAreNeverWrappedIntoRange) {
 
 TEST(HwConfigText, TextIsCheckedBeforeToml) {
   // Non-ASCII outside a string: toml++ 3.3.0 would reach TOML_UNREACHABLE
-  // (golden/toml_text.h); here it is a syntax error with line and column.
+  // (golden/input/toml_text.h); here it is a syntax error with line and column.
   EXPECT_EQ(config_error_of("pipelines = 4\nseed = 1\xc3\x97\n"),
             "hw.toml: 2:9: non-ASCII character outside a string or comment");
   EXPECT_NE(config_error_of("", {"seed=1\xc3\x97"}).find("expected an integer"), std::string::npos);

@@ -7,7 +7,7 @@
 #include <functional>
 #include <string>
 
-#include "golden/errors.h"
+#include "golden/input/errors.h"
 
 namespace vpsim::test {
 

@@ -23,18 +23,18 @@
 
 #include <gtest/gtest.h>
 
-#include "golden/errors.h"
-#include "golden/input_file.h"
-#include "golden/quote.h"
-#include "golden/scene.h"
-#include "golden/transfer.h"
-#include "golden/volume.h"
+#include "golden/input/errors.h"
+#include "golden/input/input_file.h"
+#include "golden/input/quote.h"
+#include "golden/scene/scene.h"
+#include "golden/arith/transfer.h"
+#include "golden/volumes/volume.h"
 #include "hwmodel/hw_config.h"
 #include "tests/command_util.h"
 #include "tests/input_error.h"
 #include "tests/nifti_header.h"
 #include "tools/fps_set.h"
-#include "traces/image_io.h"
+#include "traces/images/image_io.h"
 
 namespace {
 

@@ -29,14 +29,14 @@
 
 #include <gtest/gtest.h>
 
-#include "golden/builtin.h"
-#include "golden/errors.h"
-#include "golden/frame.h"
+#include "golden/volumes/builtin.h"
+#include "golden/input/errors.h"
+#include "golden/frame/frame.h"
 #include "golden/raycaster.h"
-#include "golden/scene.h"
-#include "golden/transfer.h"
-#include "golden/volume.h"
-#include "golden/warp.h"
+#include "golden/scene/scene.h"
+#include "golden/arith/transfer.h"
+#include "golden/volumes/volume.h"
+#include "golden/frame/warp.h"
 #include "tests/command_util.h"
 #include "tests/input_error.h"
 #include "tests/nifti_header.h"

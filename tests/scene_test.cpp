@@ -1,5 +1,5 @@
 // The scene loader: defaults, every key, validation, overrides, round trip.
-#include "golden/scene.h"
+#include "golden/scene/scene.h"
 
 #include <gtest/gtest.h>
 #include <toml++/toml.h>
@@ -13,7 +13,7 @@
 
 #include <unistd.h>
 
-#include "golden/errors.h"
+#include "golden/input/errors.h"
 
 namespace vpsim {
 namespace {

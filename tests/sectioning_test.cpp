@@ -6,8 +6,8 @@
 #include <numeric>
 #include <random>
 
-#include "golden/builtin.h"
-#include "golden/errors.h"
+#include "golden/volumes/builtin.h"
+#include "golden/input/errors.h"
 #include "hwmodel/config_error.h"
 #include "hwmodel/sections.h"
 #include "hwmodel/voxel_memory/voxel_mapper.h"

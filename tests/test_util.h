@@ -12,12 +12,12 @@
 #include <string>
 #include <vector>
 
-#include "golden/frame.h"
-#include "golden/image.h"
+#include "golden/frame/frame.h"
+#include "golden/frame/image.h"
 #include "golden/raycaster.h"
-#include "golden/scene.h"
-#include "golden/volume.h"
-#include "golden/warp.h"
+#include "golden/scene/scene.h"
+#include "golden/volumes/volume.h"
+#include "golden/frame/warp.h"
 
 namespace vpsim::test {
 

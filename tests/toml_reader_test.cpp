@@ -1,5 +1,5 @@
-// The one strict TOML reader (golden/toml_reader.h) and the three files read through it.
-#include "golden/toml_reader.h"
+// The one strict TOML reader (golden/input/toml_reader.h) and the three files read through it.
+#include "golden/input/toml_reader.h"
 
 #include <gtest/gtest.h>
 
@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "golden/errors.h"
+#include "golden/input/errors.h"
 #include "tests/input_error.h"
 #include "hwmodel/hw_config.h"
 #include "tools/fps_set.h"

@@ -17,12 +17,12 @@
 #include <string>
 #include <vector>
 
-#include "golden/frame.h"
-#include "golden/scene.h"
-#include "golden/volume.h"
+#include "golden/frame/frame.h"
+#include "golden/scene/scene.h"
+#include "golden/volumes/volume.h"
 #include "hwmodel/chip.h"
 #include "tests/command_util.h"
-#include "traces/atomic_file.h"
+#include "traces/files/atomic_file.h"
 #include "traces/trace_set.h"
 #include "traces/vcd_writer.h"
 

@@ -20,10 +20,10 @@
 #include <sstream>
 #include <string>
 
-#include "golden/errors.h"
-#include "golden/frame.h"
-#include "golden/scene.h"
-#include "golden/volume.h"
+#include "golden/input/errors.h"
+#include "golden/frame/frame.h"
+#include "golden/scene/scene.h"
+#include "golden/volumes/volume.h"
 #include "hwmodel/chip.h"
 #include "hwmodel/sections.h"
 #include "tests/vcd_check.h"

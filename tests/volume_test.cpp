@@ -16,9 +16,9 @@
 #include <string>
 #include <vector>
 
-#include "golden/builtin.h"
-#include "golden/errors.h"
-#include "golden/volume.h"
+#include "golden/volumes/builtin.h"
+#include "golden/input/errors.h"
+#include "golden/volumes/volume.h"
 
 namespace fs = std::filesystem;
 using namespace vpsim;

@@ -16,7 +16,7 @@
 #include <tuple>
 #include <vector>
 
-#include "golden/volume.h"
+#include "golden/volumes/volume.h"
 #include "hwmodel/config_error.h"
 #include "hwmodel/voxel_memory/sdram_config.h"
 #include "hwmodel/voxel_memory/voxel_mapper.h"

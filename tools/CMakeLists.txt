@@ -2,10 +2,10 @@
 # The comparison-set reader apart, so that tests/fuzz can fuzz it.
 add_library(vpsim_fps_set STATIC fps_set.cpp)
 target_include_directories(vpsim_fps_set PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(vpsim_fps_set PUBLIC vpsim_volume vpsim_scene PRIVATE vpsim_hwmodel)
+target_link_libraries(vpsim_fps_set PUBLIC vpsim_volumes vpsim_scene PRIVATE vpsim_hwmodel)
 
 add_executable(vpsim vpsim.cpp fps.cpp)
-target_link_libraries(vpsim PRIVATE vpsim_golden vpsim_hwmodel vpsim_outputs vpsim_fps_set CLI11::CLI11)
+target_link_libraries(vpsim PRIVATE vpsim_golden vpsim_hwmodel vpsim_traces vpsim_images vpsim_fps_set CLI11::CLI11)
 
 add_executable(golden_bench bench/golden_bench.cpp)
 target_link_libraries(golden_bench PRIVATE vpsim_golden benchmark::benchmark)
@@ -17,4 +17,4 @@ add_executable(chip_bench bench/chip_bench.cpp)
 target_link_libraries(chip_bench PRIVATE vpsim_hwmodel benchmark::benchmark)
 
 add_executable(chip_once bench/chip_once.cpp)
-target_link_libraries(chip_once PRIVATE vpsim_hwmodel)
+target_link_libraries(chip_once PRIVATE vpsim_golden vpsim_hwmodel)

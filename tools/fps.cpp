@@ -23,18 +23,18 @@
 
 #include <unistd.h>
 
-#include "golden/builtin.h"
-#include "golden/errors.h"
-#include "golden/quote.h"
-#include "golden/frame.h"
-#include "golden/scene.h"
-#include "golden/volume.h"
+#include "golden/volumes/builtin.h"
+#include "golden/input/errors.h"
+#include "golden/input/quote.h"
+#include "golden/frame/frame.h"
+#include "golden/scene/scene.h"
+#include "golden/volumes/volume.h"
 #include "hwmodel/chip.h"
 #include "hwmodel/hw_config.h"
 #include "hwmodel/preset_dir.h"
-#include "traces/atomic_file.h"
-#include "traces/output_dir.h"
-#include "traces/run_summary.h"
+#include "traces/files/atomic_file.h"
+#include "traces/files/output_dir.h"
+#include "traces/summaries/run_summary.h"
 
 namespace vpsim {
 namespace {
@@ -347,7 +347,7 @@ std::string join(const std::vector<std::string>& v) {
 int run_fps(const FpsArgs& args, const std::string& command) {
   std::error_code ec;
   // Held for the whole run, as by `vpsim run`: a second run into the same
-  // directory fails at once (traces/output_dir.h).
+  // directory fails at once (traces/files/output_dir.h).
   std::optional<OutputDir> out_dir;
   if (!args.out.empty()) out_dir.emplace(args.out, std::cerr);
 

@@ -6,11 +6,11 @@
 #include <filesystem>
 #include <set>
 
-#include "golden/builtin.h"
-#include "golden/errors.h"
-#include "golden/input_file.h"
-#include "golden/quote.h"
-#include "golden/toml_reader.h"
+#include "golden/volumes/builtin.h"
+#include "golden/input/errors.h"
+#include "golden/input/input_file.h"
+#include "golden/input/quote.h"
+#include "golden/input/toml_reader.h"
 #include "hwmodel/preset_dir.h"
 
 namespace vpsim {

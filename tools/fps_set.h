@@ -39,7 +39,7 @@ bool valid_entry_name(const std::string& s);
 FpsSet parse_set(const std::string& text, const std::string& name, const std::string& path);
 
 // A set by name (hwmodel/presets/fps/NAME.toml) or file, read through the
-// guarded input path (golden/input_file.h) and parse_set.
+// guarded input path (golden/input/input_file.h) and parse_set.
 FpsSet load_set(const std::string& set);
 
 }  // namespace vpsim

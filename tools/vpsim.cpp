@@ -22,21 +22,21 @@
 
 #include <unistd.h>
 
-#include "golden/builtin.h"
-#include "golden/errors.h"
-#include "golden/frame.h"
-#include "golden/quote.h"
+#include "golden/volumes/builtin.h"
+#include "golden/input/errors.h"
+#include "golden/frame/frame.h"
+#include "golden/input/quote.h"
 #include "golden/raycaster.h"
-#include "golden/scene.h"
-#include "golden/volume.h"
-#include "golden/warp.h"
+#include "golden/scene/scene.h"
+#include "golden/volumes/volume.h"
+#include "golden/frame/warp.h"
 #include "hwmodel/chip.h"
 #include "hwmodel/hw_config.h"
-#include "traces/atomic_file.h"
-#include "traces/image_io.h"
-#include "traces/output_dir.h"
-#include "traces/run_summary.h"
-#include "traces/summary.h"
+#include "traces/files/atomic_file.h"
+#include "traces/images/image_io.h"
+#include "traces/files/output_dir.h"
+#include "traces/summaries/run_summary.h"
+#include "traces/summaries/summary.h"
 #include "tools/fps.h"
 #include "traces/trace_set.h"
 
@@ -83,7 +83,7 @@ std::string one_line(std::string s) {
 }
 
 // Errors are one line on stderr, whatever the message holds: no control
-// character (golden/quote.h), and bounded.
+// character (golden/input/quote.h), and bounded.
 void print_error(const char* kind, const std::string& message) {
   std::cerr << "vpsim: " << kind << ": " << quote_input(escape_controls(message, true), 1000) << std::endl;
 }

@@ -6,7 +6,7 @@
 #include <ostream>
 #include <utility>
 
-#include "golden/errors.h"
+#include "golden/input/errors.h"
 #include "traces/slice_csv.h"
 #include "traces/timeline_writer.h"
 #include "traces/trace_text.h"

@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "hwmodel/chip_probes.h"
-#include "traces/atomic_file.h"
+#include "traces/files/atomic_file.h"
 
 namespace vpsim {
 

@@ -5,7 +5,7 @@
 #include <cstdio>
 #include <string>
 
-#include "traces/summary.h"
+#include "traces/summaries/summary.h"
 
 namespace vpsim {
 

@@ -8,7 +8,7 @@
 #include <map>
 #include <ostream>
 
-#include "golden/errors.h"
+#include "golden/input/errors.h"
 #include "traces/trace_text.h"
 
 namespace vpsim {

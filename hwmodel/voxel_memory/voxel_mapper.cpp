@@ -2,7 +2,7 @@
 
 #include <string>
 
-#include "golden/errors.h"
+#include "golden/input/errors.h"
 #include "hwmodel/config_error.h"
 
 namespace vpsim::hw {

@@ -4,7 +4,7 @@
 #include <bit>
 #include <cstring>
 
-#include "golden/errors.h"
+#include "golden/input/errors.h"
 #include "hwmodel/config_error.h"
 #include "sim/error.h"
 

@@ -28,7 +28,7 @@
 #include <string>
 #include <vector>
 
-#include "golden/volume.h"
+#include "golden/volumes/volume.h"
 #include "hwmodel/voxel_memory/sdram_config.h"
 #include "hwmodel/voxel_memory/voxel_mapper.h"
 #include "sim/clock.h"

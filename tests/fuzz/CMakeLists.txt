@@ -11,7 +11,7 @@ add_custom_target(fuzzers)
 
 function(vpsim_fuzzer name)
   add_executable(${name} ${name}.cpp ${ARGN})
-  target_link_libraries(${name} PRIVATE vpsim_volume vpsim_scene)
+  target_link_libraries(${name} PRIVATE vpsim_volumes vpsim_scene)
   target_link_options(${name} PRIVATE -fsanitize=fuzzer)
   add_dependencies(fuzzers ${name})
 endfunction()
@@ -24,7 +24,7 @@ vpsim_fuzzer(fuzz_scene toml_impl.cpp)
 # The hardware config: parse, round trip, validate, VoxelMemory and the chip
 # on a tiny volume (harness_hw.h); toml++ instrumented as for fuzz_scene.
 vpsim_fuzzer(fuzz_hw_config toml_impl.cpp)
-target_link_libraries(fuzz_hw_config PRIVATE vpsim_hwmodel)
+target_link_libraries(fuzz_hw_config PRIVATE vpsim_golden vpsim_hwmodel)
 # `vpsim fps` comparison-set files (harness_fps_set.h); toml++ instrumented.
 vpsim_fuzzer(fuzz_fps_set toml_impl.cpp)
 target_link_libraries(fuzz_fps_set PRIVATE vpsim_fps_set)

@@ -26,10 +26,10 @@
 #include <typeinfo>
 #include <vector>
 
-#include "golden/builtin.h"
-#include "golden/errors.h"
-#include "golden/scene.h"
-#include "golden/volume.h"
+#include "golden/volumes/builtin.h"
+#include "golden/input/errors.h"
+#include "golden/scene/scene.h"
+#include "golden/volumes/volume.h"
 
 namespace vpsim::fuzz {
 

@@ -11,10 +11,10 @@
 #include <string>
 #include <vector>
 
-#include "golden/builtin.h"
-#include "golden/frame.h"
+#include "golden/volumes/builtin.h"
+#include "golden/frame/frame.h"
 #include "golden/raycaster.h"
-#include "golden/scene.h"
+#include "golden/scene/scene.h"
 #include "hwmodel/chip.h"
 #include "hwmodel/hw_config.h"
 #include "hwmodel/voxel_memory/voxel_memory.h"

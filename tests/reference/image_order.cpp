@@ -6,7 +6,7 @@
 #include <limits>
 #include <stdexcept>
 
-#include "golden/frame.h"  // view_basis, project_to_image only
+#include "golden/frame/frame.h"  // view_basis, project_to_image only
 
 namespace vpsim::ref {
 namespace {

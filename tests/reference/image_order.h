@@ -21,8 +21,8 @@
 #include <array>
 #include <vector>
 
-#include "golden/scene.h"
-#include "golden/volume.h"
+#include "golden/scene/scene.h"
+#include "golden/volumes/volume.h"
 
 namespace vpsim::ref {
 

@@ -7,9 +7,9 @@
 
 #include <string>
 
-#include "golden/frame.h"
-#include "golden/scene.h"
-#include "golden/volume.h"
+#include "golden/frame/frame.h"
+#include "golden/scene/scene.h"
+#include "golden/volumes/volume.h"
 #include "tools/bench/phantom.h"
 #include "hwmodel/chip.h"
 

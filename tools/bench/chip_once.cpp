@@ -18,10 +18,10 @@
 #include <string>
 #include <vector>
 
-#include "golden/frame.h"
+#include "golden/frame/frame.h"
 #include "golden/raycaster.h"
-#include "golden/scene.h"
-#include "golden/volume.h"
+#include "golden/scene/scene.h"
+#include "golden/volumes/volume.h"
 #include "hwmodel/chip.h"
 #include "hwmodel/hw_config.h"
 

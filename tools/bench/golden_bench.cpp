@@ -6,10 +6,10 @@
 #include <string>
 #include <thread>
 
-#include "golden/frame.h"
+#include "golden/frame/frame.h"
 #include "golden/raycaster.h"
-#include "golden/scene.h"
-#include "golden/volume.h"
+#include "golden/scene/scene.h"
+#include "golden/volumes/volume.h"
 #include "tools/bench/phantom.h"
 
 namespace {

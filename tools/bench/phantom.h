@@ -5,7 +5,7 @@
 #include <map>
 #include <string>
 
-#include "golden/volume.h"
+#include "golden/volumes/volume.h"
 
 namespace vpsim::bench {
 

@@ -7,4 +7,4 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 add_compile_options(-ffp-contract=off)  # the golden and the model round every operation on its own
 find_package(vpsim 0.1 REQUIRED)
 add_executable(consumer main.cpp)
-target_link_libraries(consumer PRIVATE vpsim::hwmodel)
+target_link_libraries(consumer PRIVATE vpsim::golden vpsim::hwmodel)

@@ -4,9 +4,9 @@
 #include <cstdio>
 #include <cstring>
 
-#include "golden/frame.h"
+#include "golden/frame/frame.h"
 #include "golden/raycaster.h"
-#include "golden/scene.h"
+#include "golden/scene/scene.h"
 #include "hwmodel/chip.h"
 #include "hwmodel/hw_config.h"
 

@@ -1,0 +1,6 @@
+# traces/images/: images in and out through OpenImageIO, and their comparison.
+add_library(vpsim_images STATIC
+  image_io.cpp       # the one file that includes OpenImageIO
+)
+vpsim_library_includes(vpsim_images)
+target_link_libraries(vpsim_images PUBLIC vpsim_frame PRIVATE vpsim_files OpenImageIO::OpenImageIO)
