@@ -1,7 +1,7 @@
-// The chip: voxel memory, slice loader and slice memories, the four pipeline
-// modules and the compositing buffer, connected by FIFOs and clocked together
-// by one loop. Built from the driver's frame set-up (the host interface) and
-// the volume, which goes into the modelled voxel memory and nowhere else.
+// A hardware run: the machine HwConfig::architecture names (hwmodel/machine.h)
+// built from the driver's frame set-up (the host interface) and the volume,
+// which goes into the modelled voxel memory and nowhere else, and clocked
+// until its base plane is done.
 #pragma once
 
 #include <cstdint>
@@ -14,6 +14,7 @@
 #include "golden/frame/image.h"
 #include "golden/volumes/volume.h"
 #include "hwmodel/hw_config.h"
+#include "sim/clock.h"
 #include "sim/stats.h"
 
 namespace vpsim::hw {
@@ -26,7 +27,8 @@ struct ChipResult {
   uint64_t samples = 0;        // samples inside the volume that reached the compositor
   double wall_s = 0;           // host time of the simulation
   std::vector<sim::Stats::Entry> stats;
-  uint64_t sram_bits = 0;      // on-chip storage modelled
+  uint64_t sram_bits = 0;      // on-chip storage modelled: the registry's counted FIFOs and SRAMs
+  std::vector<sim::Clock::Part> parts;  // every component built (sim/clock.h): what tests hold stats against
 };
 
 // Throws ConfigError for a configuration the model cannot run (naming the key),

@@ -16,7 +16,7 @@
 
 #include "golden/frame/frame.h"
 #include "hwmodel/hw_config.h"
-#include "hwmodel/stage.h"
+#include "hwmodel/activity.h"
 #include "sim/probe.h"
 
 namespace vpsim::hw {

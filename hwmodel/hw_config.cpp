@@ -15,8 +15,9 @@
 #include "golden/input/toml_reader.h"
 #include "golden/input/toml_text.h"
 #include "hwmodel/config_error.h"
-#include "hwmodel/groups.h"
 #include "hwmodel/hw_config.h"
+#include "hwmodel/machine.h"
+#include "hwmodel/object_order/groups.h"
 #include "hwmodel/preset_dir.h"
 
 namespace vpsim::hw {
@@ -84,6 +85,12 @@ Key boolean(std::string name, bool& field) {
 std::vector<Key> keys_of(HwConfig& c) {
   SdramConfig& m = c.memory;
   return {
+      {"architecture",
+       [&c](const toml::node& n, const std::string& where) {
+         if (!n.is_string()) throw ConfigError("architecture", where + "expected a string: " + machine_list());
+         c.architecture = *n.value<std::string>();
+       },
+       [&c] { return toml_string(c.architecture); }},
       integer("pipelines", c.pipelines),
       integer("slice_slots", c.slice_slots),
       integer("section_width", c.section_width),
@@ -178,6 +185,8 @@ void leaves(const toml::table& t, const std::string& prefix, std::vector<std::pa
 }  // namespace
 
 void HwConfig::validate() const {
+  if (!find_machine(architecture))
+    throw ConfigError("architecture", "'" + quote_input(architecture) + "' is not a machine: " + machine_list());
   if (pipelines < 1 || pipelines > kMaxLanes || (pipelines & (pipelines - 1)) != 0)
     throw ConfigError("pipelines", "must be 1, 2, 4, 8 or 16, got " + std::to_string(pipelines));
   if (slice_slots != 0 && slice_slots < 4)

@@ -3,12 +3,15 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 
 #include "hwmodel/voxel_memory/sdram_config.h"
 
 namespace vpsim::hw {
 
 struct HwConfig {
+  // The machine that runs (hwmodel/machine.h): "object-order", VolumePro-style.
+  std::string architecture = "object-order";
   int pipelines = 4;             // [R] VP500: 4 pipelines x 1 sample per clock
   SdramConfig memory;            // voxel memory; memory.pipeline_clock_mhz is the chip clock
   int slice_slots = 0;           // voxel slices held on chip; 0 = the minimum the layout needs

@@ -44,6 +44,7 @@ class BankedSram {
     if (banks == 0 || banks > kMaxBanks || entries == 0 || read_ports == 0)
       throw SimError("sram '" + name_ + "': needs 1 to " + std::to_string(kMaxBanks) +
                      " banks, at least one entry and one read port");
+    for (unsigned q = 0; q < banks; ++q) clock.parts.push_back({"sram", bank_name(q)});
   }
   BankedSram(const BankedSram&) = delete;
   BankedSram& operator=(const BankedSram&) = delete;

@@ -26,6 +26,7 @@ class Delay {
   Delay(const Clock& clock, std::string name, unsigned latency)
       : clock_(&clock), name_(std::move(name)), latency_(latency),
         ring_(std::bit_ceil(size_t(latency) + 1)), mask_(ring_.size() - 1) {
+    clock.parts.push_back({"delay", name_});
     if (latency == 0) throw SimError("delay '" + name_ + "': latency must be at least 1");
   }
   Delay(const Delay&) = delete;

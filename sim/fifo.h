@@ -37,6 +37,7 @@ class Fifo {
   Fifo(const Clock& clock, std::string name, size_t capacity, unsigned bits_per_entry, unsigned latency = 1)
       : clock_(&clock), name_(std::move(name)), capacity_(uint32_t(capacity)), latency_(latency),
         full_after_(kFull + latency), storage_bits_(uint64_t(capacity) * bits_per_entry), ring_(capacity) {
+    clock.parts.push_back({"fifo", name_});
     if (capacity == 0 || capacity > (size_t(1) << 31))
       throw SimError("fifo '" + name_ + "': capacity " + std::to_string(capacity) + " is not in [1, 2^31]");
     if (latency == 0 || latency > (1u << 30))

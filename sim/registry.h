@@ -21,9 +21,12 @@ class Registry {
  public:
   explicit Registry(Stats& stats) : stats_(&stats) {}
 
+  // `counted`: its storage enters storage_bits(), a model's on-chip SRAM; the
+  // voxel memory's controller queues are reported apart (docs/hwmodel.md).
   template <class T>
-  void add(const Fifo<T>& f) {
+  void add(const Fifo<T>& f, bool counted = true) {
     add_component("fifo", f.name(), [&f] { return f.describe(); });
+    if (counted) storage_bits_ += f.storage_bits();
     stats_->add_counter(f.name() + ".pushes", "entries", "entries pushed", &f.pushes());
     stats_->add_counter(f.name() + ".pops", "entries", "entries popped", &f.pops());
     stats_->add_counter(f.name() + ".peak_occupancy", "entries",
@@ -36,6 +39,7 @@ class Registry {
   template <class T>
   void add(const Sram<T>& s) {
     add_component("sram", s.name(), [&s] { return s.describe(); });
+    storage_bits_ += s.storage_bits();
     stats_->add_counter(s.name() + ".reads", "accesses", "reads through the read ports", &s.reads());
     stats_->add_counter(s.name() + ".writes", "accesses", "writes through the write ports", &s.writes());
     stats_->add_counter(s.name() + ".storage_bits", "bits", "on-chip storage: entries x entry width",
@@ -48,6 +52,7 @@ class Registry {
     for (unsigned q = 0; q < s.banks(); ++q) {
       const std::string n = s.bank_name(q);
       add_component("sram", n, [&s, q] { return s.describe(q); });
+      storage_bits_ += s.bank_storage_bits();
       stats_->add_counter(n + ".reads", "accesses", "reads through the read ports", &s.reads());
       stats_->add_counter(n + ".writes", "accesses", "writes through the write ports", &s.writes(q));
       stats_->add_counter(n + ".storage_bits", "bits", "on-chip storage: entries x entry width",
@@ -69,6 +74,8 @@ class Registry {
   // Every component, in registration order: "  fifo  chain.q6  4/4 entries, ...".
   std::string dump() const;
   Stats& stats() const { return *stats_; }
+  // The storage of every counted FIFO and SRAM registered: capacity x entry width.
+  uint64_t storage_bits() const { return storage_bits_; }
 
  private:
   struct Component {
@@ -78,6 +85,7 @@ class Registry {
   void add_component(std::string kind, const std::string& name, std::function<std::string()> describe);
 
   Stats* stats_;
+  uint64_t storage_bits_ = 0;
   std::vector<Component> components_;
   std::unordered_set<std::string> names_;
 };

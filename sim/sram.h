@@ -34,6 +34,7 @@ class Sram {
       : clock_(&clock), name_(std::move(name)), entries_(entries), bits_per_entry_(bits_per_entry),
         read_ports_(read_ports), write_ports_(write_ports), storage_bits_(uint64_t(entries) * bits_per_entry),
         data_(entries), staged_at_(entries, UINT64_MAX), staged_(write_ports) {
+    clock.parts.push_back({"sram", name_});
     if (entries == 0 || read_ports == 0)
       throw SimError("sram '" + name_ + "': needs at least one entry and one read port");
   }

@@ -16,7 +16,7 @@
 #include "golden/scene/scene.h"
 #include "hwmodel/chip.h"
 #include "hwmodel/config_error.h"
-#include "hwmodel/cycle_bound.h"
+#include "hwmodel/object_order/cycle_bound.h"
 #include "hwmodel/hw_config.h"
 #include "hwmodel/voxel_memory/voxel_mapper.h"
 #include "tests/hw_check.h"
@@ -309,7 +309,7 @@ TEST(HwModel, CyclesMatchTheAnalyticBound) {
       const double per_plane = (f.pdims[1] + 2) * G + 2;
       const double first_slices = 4.0 * f.pdims[0] * f.pdims[1] / 8.0;  // bursts of 8 voxels
       const double bound = f.planes * per_plane + std::ceil(double(f.pdims[0]) * f.pdims[1] / P) + first_slices;
-      EXPECT_EQ(double(hw::cycle_bound(h, f)), bound) << "the formula of hwmodel/cycle_bound.h is the doc's";
+      EXPECT_EQ(double(hw::cycle_bound(h, f)), bound) << "the formula of hwmodel/object_order/cycle_bound.h is the doc's";
       EXPECT_NEAR(double(r.cycles), bound, 0.05 * bound) << "P=" << P << " " << dir;
       // And the sample rate is the pipelines' except for the halo and the
       // padding of the last group (large here: 42 columns in groups of 8).

@@ -1,4 +1,4 @@
-// Sectioning (hwmodel/sections.h): the base plane is the golden's in every bit
+// Sectioning (hwmodel/object_order/sections.h): the base plane is the golden's in every bit
 // for every section width, and the voxel memory is read once per section
 // window, which is the volume plus the documented section-edge re-reads.
 #include <gtest/gtest.h>
@@ -9,7 +9,7 @@
 #include "golden/volumes/builtin.h"
 #include "golden/input/errors.h"
 #include "hwmodel/config_error.h"
-#include "hwmodel/sections.h"
+#include "hwmodel/object_order/sections.h"
 #include "hwmodel/voxel_memory/voxel_mapper.h"
 #include "tests/hw_check.h"
 

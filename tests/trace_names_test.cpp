@@ -56,6 +56,7 @@ struct Names {
   std::map<std::string, std::set<std::string>> timeline_counters;  // name -> its series (args)
   std::map<std::string, double> stats;
   uint64_t samples = 0, sram_bits = 0;  // the summary's
+  std::vector<sim::Clock::Part> parts;  // every component the chip built (the clock's census)
 
   const Signal* signal(const std::string& n) const {
     for (const Signal& s : signals)
@@ -120,6 +121,24 @@ std::vector<std::string> drifts(const Names& n) {
           fail("SRAM '" + m + "' of the stats has no signal '" + m + leaf + "'");
       }
     }
+  }
+  // Every FIFO, SRAM and unit the chip built is in the stats and the traces:
+  // one left out of a unit's registration (or a unit left out of the chip's
+  // list) is loud here. The rules above then check each one's names.
+  auto has_prefix = [](const auto& names, const std::string& p) {
+    return std::any_of(names.begin(), names.end(), [&](const auto& x) {
+      if constexpr (requires { x.first; }) return x.first.rfind(p, 0) == 0;
+      else return x.name.rfind(p, 0) == 0;
+    });
+  };
+  for (const sim::Clock::Part& c : n.parts) {
+    const std::string kind = c.kind;
+    if (kind == "fifo" && !n.stat(c.name + ".pushes")) fail("FIFO '" + c.name + "' of the chip is not in the stats");
+    if (kind == "sram" && !n.stat(c.name + ".storage_bits"))
+      fail("SRAM '" + c.name + "' of the chip is not in the stats");
+    if (kind == "unit" && !has_prefix(n.stats, c.name + "."))
+      fail("unit '" + c.name + "' of the chip has no stats");
+    if (!has_prefix(n.signals, c.name + ".")) fail(kind + " '" + c.name + "' of the chip has no trace signals");
   }
   for (const std::string& u : n.units)
     for (const char* a : {".busy", ".starved", ".blocked", ".stalled"}) {
@@ -214,6 +233,7 @@ class TraceNames : public vpsim::test::ScratchDirTest {
     for (const auto& e : r.stats) n.stats[e.name] = e.value;
     n.samples = r.samples;
     n.sram_bits = r.sram_bits;
+    n.parts = r.parts;
     std::istringstream csv(slurp(dir_ / "s.csv"));
     for (std::string line; std::getline(csv, line);) {
       if (line.empty() || line[0] == '#') continue;
@@ -291,6 +311,18 @@ TEST_F(TraceNames, EachKindOfDriftFails) {
       {"a FIFO left out of the trace set",
        [&](Names& n) {
          std::erase_if(n.signals, [](const Names::Signal& s) { return s.name.rfind("gradient.beam_fifo2.", 0) == 0; });
+       }},
+      {"a FIFO left out of the stats",
+       [&](Names& n) { std::erase_if(n.stats, [](const auto& e) { return e.first.rfind("link.samples.", 0) == 0; }); }},
+      {"a unit left out of the chip's list",
+       [&](Names& n) {
+         std::erase_if(n.stats, [](const auto& e) { return e.first.rfind("shading.", 0) == 0; });
+         std::erase_if(n.signals, [](const Names::Signal& x) { return x.name.rfind("shading.", 0) == 0; });
+         std::erase(n.units, "shading");
+       }},
+      {"an SRAM left out of the stats",
+       [&](Names& n) {
+         std::erase_if(n.stats, [](const auto& e) { return e.first.rfind("compositor.ray_states.", 0) == 0; });
        }},
       {"an SRAM left out of the trace set",
        [&](Names& n) { rename_signal(n, "compositor.ray_states.writes", "compositor.states.writes"); }},

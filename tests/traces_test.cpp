@@ -25,7 +25,7 @@
 #include "golden/scene/scene.h"
 #include "golden/volumes/volume.h"
 #include "hwmodel/chip.h"
-#include "hwmodel/sections.h"
+#include "hwmodel/object_order/sections.h"
 #include "tests/vcd_check.h"
 #include "traces/trace_set.h"
 #include "traces/vcd_writer.h"

@@ -682,7 +682,7 @@ TEST(VoxelMemoryStalls, ChangeTimingNeverData) {
     const Stream a = run_stream(plain, order);
     for (uint64_t seed : {1u, 2u, 3u}) {
       Rig stalled(c, v);
-      stalled.mem.inject_response_stalls(seed, 0.3);
+      stalled.mem.inject_stalls(seed, 0.3);
       const Stream b = run_stream(stalled, order);
       check_data(stalled.mem, v, b, order.size());
       EXPECT_GE(b.cycles, a.cycles);
@@ -695,7 +695,7 @@ TEST(VoxelMemoryStalls, ChangeTimingNeverData) {
         }
       }
       Rig again(c, v);  // the same seed gives the same timing
-      again.mem.inject_response_stalls(seed, 0.3);
+      again.mem.inject_stalls(seed, 0.3);
       EXPECT_EQ(run_stream(again, order).cycles, b.cycles);
     }
   }

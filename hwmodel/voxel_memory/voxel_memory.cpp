@@ -25,8 +25,8 @@ constexpr unsigned kRequestBits = 32 + 16;
 
 VoxelMemory::VoxelMemory(const sim::Clock& clock, const SdramConfig& config, const Volume& volume,
                          std::string name)
-    : clock_(&clock), config_(validated(config)), name_(std::move(name)), mapper_(config_, volume.dims),
-      response_(clock, name_ + ".responses", config_.response_fifo_depth,
+    : Unit(clock, std::move(name)), clock_(&clock), config_(validated(config)), mapper_(config_, volume.dims),
+      response_(clock, this->name() + ".responses", config_.response_fifo_depth,
                 kRequestBits + kBurstWords * config_.word_bits) {
   if (volume.bits > int(config_.word_bits))
     throw ConfigError("memory.word_bits", "a " + std::to_string(volume.bits) + "-bit volume does not fit " +
@@ -43,7 +43,7 @@ VoxelMemory::VoxelMemory(const sim::Clock& clock, const SdramConfig& config, con
   for (unsigned m = 0; m < config_.modules; ++m) {
     Module& mod = modules_[m];
     mod.requests = std::make_unique<sim::Fifo<BurstRequest>>(
-        clock, name_ + ".m" + std::to_string(m) + ".requests", config_.request_fifo_depth, kRequestBits);
+        clock, this->name() + ".m" + std::to_string(m) + ".requests", config_.request_fifo_depth, kRequestBits);
     mod.banks.resize(config_.banks);
     mod.ret.resize(config_.return_depth);
     if (config_.t_refi) mod.next_refresh = config_.t_refi;
@@ -114,12 +114,12 @@ void VoxelMemory::accept(unsigned m) {
   Module& mod = modules_[m];
   const BurstRequest r = mod.requests->pop();
   if (r.burst >= mapper_.bursts())
-    throw sim::SimError(name_ + ": burst " + std::to_string(r.burst) + " requested at cycle " +
+    throw sim::SimError(name() + ": burst " + std::to_string(r.burst) + " requested at cycle " +
                         std::to_string(clock_->now) + " does not exist (" + std::to_string(mapper_.bursts()) +
                         " bursts)");
   const BurstLocation l = r.located ? r.where : mapper_.location(r.burst);
   if (l.module != m)
-    throw sim::SimError(name_ + ": burst " + std::to_string(r.burst) + " lives in module " +
+    throw sim::SimError(name() + ": burst " + std::to_string(r.burst) + " lives in module " +
                         std::to_string(l.module) + " but was requested from module " + std::to_string(m) +
                         " at cycle " + std::to_string(clock_->now));
   mod.queue[(mod.q_head + mod.q_count++) % kQueueSlots] =
@@ -357,12 +357,12 @@ std::string VoxelMemory::describe() const {
 }
 
 void VoxelMemory::register_stats(sim::Registry& registry) {
-  for (const Module& mod : modules_) registry.add(*mod.requests);
-  registry.add(response_);
-  registry.add_unit(name_, [this] { return describe(); });
+  for (const Module& mod : modules_) registry.add(*mod.requests, false);
+  registry.add(response_, false);
+  registry.add_unit(name(), [this] { return describe(); });
   sim::Stats& st = registry.stats();
   for (unsigned m = 0; m < modules_.size(); ++m) {
-    const std::string p = name_ + ".m" + std::to_string(m);
+    const std::string p = name() + ".m" + std::to_string(m);
     const Counters& n = modules_[m].n;
     st.add_counter(p + ".bursts", "bursts", "bursts delivered", &n.bursts);
     st.add_counter(p + ".row_hits", "bursts", "READs to an open row", &n.row_hits);
@@ -375,26 +375,26 @@ void VoxelMemory::register_stats(sim::Registry& registry) {
   auto total = [this](uint64_t Counters::*field) {
     return [this, field] { return double(totals().*field); };
   };
-  st.add_value(name_ + ".bursts", "bursts", "bursts delivered, all modules", total(&Counters::bursts));
-  st.add_value(name_ + ".bytes", "bytes", "bytes delivered (bursts x burst bytes)", [this] { return double(bytes_read()); });
-  st.add_value(name_ + ".row_hits", "bursts", "READs to an open row, all modules", total(&Counters::row_hits));
-  st.add_value(name_ + ".row_misses", "bursts", "READs that needed an ACTIVATE, all modules", total(&Counters::row_misses));
-  st.add_value(name_ + ".row_hit_rate", "fraction", "row hits / READs", [this] {
+  st.add_value(name() + ".bursts", "bursts", "bursts delivered, all modules", total(&Counters::bursts));
+  st.add_value(name() + ".bytes", "bytes", "bytes delivered (bursts x burst bytes)", [this] { return double(bytes_read()); });
+  st.add_value(name() + ".row_hits", "bursts", "READs to an open row, all modules", total(&Counters::row_hits));
+  st.add_value(name() + ".row_misses", "bursts", "READs that needed an ACTIVATE, all modules", total(&Counters::row_misses));
+  st.add_value(name() + ".row_hit_rate", "fraction", "row hits / READs", [this] {
     const Counters t = totals();
     return t.row_hits + t.row_misses ? double(t.row_hits) / double(t.row_hits + t.row_misses) : 0.0;
   });
-  st.add_value(name_ + ".activates", "commands", "ACTIVATE commands, all modules", total(&Counters::activates));
-  st.add_value(name_ + ".precharges", "commands", "PRECHARGE commands, all modules", total(&Counters::precharges));
-  st.add_value(name_ + ".refreshes", "commands", "REFRESH commands, all modules", total(&Counters::refreshes));
-  st.add_counter(name_ + ".mem_cycles", "mem_cycles", "memory-clock cycles simulated", &mem_now_);
-  st.add_value(name_ + ".bandwidth", "bytes/cycle", "bytes delivered per pipeline cycle", [this] { return bytes_per_cycle(); });
-  st.add_value(name_ + ".bandwidth_gbs", "GB/s", "bytes delivered per second at the pipeline clock (1 GB = 1e9 B)",
+  st.add_value(name() + ".activates", "commands", "ACTIVATE commands, all modules", total(&Counters::activates));
+  st.add_value(name() + ".precharges", "commands", "PRECHARGE commands, all modules", total(&Counters::precharges));
+  st.add_value(name() + ".refreshes", "commands", "REFRESH commands, all modules", total(&Counters::refreshes));
+  st.add_counter(name() + ".mem_cycles", "mem_cycles", "memory-clock cycles simulated", &mem_now_);
+  st.add_value(name() + ".bandwidth", "bytes/cycle", "bytes delivered per pipeline cycle", [this] { return bytes_per_cycle(); });
+  st.add_value(name() + ".bandwidth_gbs", "GB/s", "bytes delivered per second at the pipeline clock (1 GB = 1e9 B)",
                [this] { return gbytes_per_s(); });
-  st.add_value(name_ + ".peak_bandwidth", "bytes/cycle", "modules x bus width x memory clock, per pipeline cycle",
+  st.add_value(name() + ".peak_bandwidth", "bytes/cycle", "modules x bus width x memory clock, per pipeline cycle",
                [this] { return config_.peak_bytes_per_pipeline_cycle(); });
-  st.add_value(name_ + ".latency_avg", "cycles", "mean pipeline cycles from accepting a request to its response being visible",
+  st.add_value(name() + ".latency_avg", "cycles", "mean pipeline cycles from accepting a request to its response being visible",
                [this] { return latency_avg(); });
-  st.add_counter(name_ + ".latency_max", "cycles", "longest such latency", &latency_max_);
+  st.add_counter(name() + ".latency_max", "cycles", "longest such latency", &latency_max_);
 }
 
 }  // namespace vpsim::hw

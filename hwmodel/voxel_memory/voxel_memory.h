@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "golden/volumes/volume.h"
+#include "hwmodel/unit.h"
 #include "hwmodel/voxel_memory/sdram_config.h"
 #include "hwmodel/voxel_memory/voxel_mapper.h"
 #include "sim/clock.h"
@@ -54,7 +55,7 @@ struct BurstResponse {
   std::array<uint16_t, kBurstWords> words{};  // word w holds mapper().voxels_of(burst).at[w]; padding 0
 };
 
-class VoxelMemory {
+class VoxelMemory final : public Unit {
  public:
   // Validates `config` (ConfigError) and stores `volume` in the configured layout.
   VoxelMemory(const sim::Clock& clock, const SdramConfig& config, const Volume& volume,
@@ -68,11 +69,13 @@ class VoxelMemory {
   const sim::Fifo<BurstResponse>& response_fifo() const { return response_; }
   const VoxelMapper& mapper() const { return mapper_; }
   const SdramConfig& config() const { return config_; }
-  const std::string& name() const { return name_; }  // its stats' and signals' scope
 
   // Seeded random stalls of the response side (timing only: no delivery in a stalled
   // cycle, so return slots fill and modules back off; data never changes).
-  void inject_response_stalls(uint64_t seed, double rate) { stall_.emplace(seed, rate); }
+  bool inject_stalls(uint64_t seed, double rate) override {
+    stall_.emplace(seed, rate);
+    return true;
+  }
 
   void tick();
 
@@ -80,7 +83,11 @@ class VoxelMemory {
   bool idle() const;
 
   // The FIFOs, the unit's state for dumps, and every statistic, under `name`.
-  void register_stats(sim::Registry& registry);
+  // (The request and response FIFOs are the controllers' queues: not counted in
+  // the registry's storage_bits, the chip's on-chip SRAM.)
+  void register_stats(sim::Registry& registry) override;
+  // Every module's queues, commands and open rows, and the totals as counters.
+  void register_probes(ProbeBuilder& probes) const override;
   std::string describe() const;
 
   struct Counters {
@@ -155,7 +162,6 @@ class VoxelMemory {
 
   const sim::Clock* clock_;
   SdramConfig config_;
-  std::string name_;
   VoxelMapper mapper_;
   std::vector<Module> modules_;
   // What the SDRAM holds, by burst id: burst b's words at [8b, 8b+8), padding 0.

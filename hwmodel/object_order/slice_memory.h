@@ -2,7 +2,7 @@
 //
 // Work is a sequence of entries: (section, slice) pairs, the slices of each
 // section in the order its planes need them, section after section
-// (hwmodel/sections.h). Entry n holds slot n mod slots while it is needed.
+// (hwmodel/object_order/sections.h). Entry n holds slot n mod slots while it is needed.
 //
 // SliceMemory: `slots` voxel slices of one section on chip, one SRAM bank per
 // pipeline. Local column l (0 .. groups*P-1, sample-grid column col0 + l) of
@@ -26,7 +26,8 @@
 
 #include "golden/frame/frame.h"
 #include "hwmodel/hw_config.h"
-#include "hwmodel/sections.h"
+#include "hwmodel/object_order/sections.h"
+#include "hwmodel/unit.h"
 #include "hwmodel/voxel_memory/voxel_memory.h"
 #include "sim/banked_sram.h"
 #include "sim/host_memory.h"
@@ -34,7 +35,7 @@
 
 namespace vpsim::hw {
 
-class SliceMemory {
+class SliceMemory final : public Unit {
  public:
   // Where local column l of beam j in `slot` lives. A value, so a unit can keep
   // it in registers in its per-voxel loops.
@@ -72,7 +73,8 @@ class SliceMemory {
   }
   const sim::BankedSram<uint16_t>& banks() const { return banks_; }  // for traces
   static constexpr unsigned kWritePorts = 4;  // per bank and cycle: half a 2x2x2 block
-  void register_stats(sim::Registry& registry);
+  void register_stats(sim::Registry& registry) override;
+  void register_probes(ProbeBuilder& probes) const override;
 
  private:
   int pipelines_, slots_;
@@ -80,7 +82,7 @@ class SliceMemory {
   sim::BankedSram<uint16_t> banks_;  // "slices.bank<q>"
 };
 
-class SliceLoader {
+class SliceLoader final : public Unit {
  public:
   // `order`: slices in the order the planes need them (the same in every
   // section). `burst_depth`: slices (along k) one burst spans; slices
@@ -96,7 +98,6 @@ class SliceLoader {
   bool complete(int n) const { return completed_at_[size_t(n)] < clock_.now; }  // written before this cycle
   void tick();
   bool done() const;
-  bool made_progress() { return std::exchange(progress_, false); }
 
   uint64_t requested_bursts() const { return requested_; }
   uint64_t reread_bursts() const { return reread_; }
@@ -111,7 +112,10 @@ class SliceLoader {
   // wait (one burst's writes may then pass it: write_buffer() can exceed it).
   static constexpr size_t kWriteBuffer = 64;
   size_t queued_bursts() const { return queue_.size() - next_request_; }
-  void register_stats(sim::Registry& registry);
+  void register_stats(sim::Registry& registry) override;
+  void register_probes(ProbeBuilder& probes) const override;
+  // Slots given, bursts requested, voxels accepted and written: each counts here.
+  void progress_counters(std::vector<const uint64_t*>& out) const override { out.push_back(&progress_); }
 
  private:
   // The next entry gets a slot now: the entry holding its slot is released,
@@ -201,7 +205,7 @@ class SliceLoader {
   sim::ZeroedArray<int> covers_until_;
   sim::ZeroedArray<int> issued_for_;
   uint64_t requested_ = 0, reread_ = 0, section_edge_ = 0, writes_ = 0;
-  bool progress_ = false;
+  uint64_t progress_ = 0;
 };
 
 }  // namespace vpsim::hw

@@ -1,4 +1,4 @@
-#include "hwmodel/cycle_bound.h"
+#include "hwmodel/object_order/cycle_bound.h"
 
 namespace vpsim::hw {
 

@@ -1,10 +1,11 @@
-#include "hwmodel/compositor.h"
+#include "hwmodel/object_order/compositing.h"
 
 #include <algorithm>
 #include <bit>
 #include <limits>
 
 #include "golden/input/errors.h"
+#include "hwmodel/probe_builder.h"
 #include "hwmodel/config_error.h"
 
 namespace vpsim::hw {
@@ -14,8 +15,9 @@ constexpr int kStateBits = 160;  // ops::RayState: RGBA, extreme, local, previou
 
 template <int P>
 Compositor<P>::Compositor(const sim::Clock& clock, const FrameSetup& frame, const std::vector<Section>& sections,
-                          const std::vector<int>& planes, const CompositorConfig& config)
-    : clock_(clock), frame_(frame), sections_(sections), last_plane_(planes.back()), config_(config),
+                          const std::vector<int>& planes, const CompositorConfig& config,
+                          sim::Fifo<ShadedGroup<P>>& in)
+    : Stage(clock, "compositing"), clock_(clock), frame_(frame), sections_(sections), in_(in), last_plane_(planes.back()), config_(config),
       kind_(!ops::alpha_mode(frame.mode)                          ? Kind::Value
             : frame.order == ClassifyOrder::Preintegrated ? Kind::Preintegrated
                                                           : Kind::Alpha),
@@ -66,7 +68,10 @@ Compositor<P>::Compositor(const sim::Clock& clock, const FrameSetup& frame, cons
 // The rays of plane `plane` in section `section`: the section's output columns
 // inside the volume, all beams 0 .. Nj-1, as base-plane coordinates.
 template <int P>
-void Compositor<P>::register_stats(sim::Stats& stats) const {
+void Compositor<P>::register_stats(sim::Registry& registry) {
+  register_activity(registry);
+  registry.add(states_);
+  sim::Stats& stats = registry.stats();
   stats.add_counter("compositing.composites", "samples", "samples composited into ray states", &composites);
   stats.add_counter("compositing.move_waits", "cycles",
                     "cycles a group waited for the mover (a ray leaving its entry, or coming back from the section "
@@ -86,6 +91,28 @@ void Compositor<P>::register_stats(sim::Stats& stats) const {
   stats.add_counter("section_memory.needed_states", "ray states",
                     "what the frame needs the section memory to hold (from the geometry)",
                     &section_memory_needed_states);
+}
+
+template <int P>
+void Compositor<P>::register_probes(ProbeBuilder& b) const {
+  sim::ProbeSet& s = b.signals();
+  // Its plane: the group it took in a busy cycle (readable in the cycle of its pop).
+  auto plane = [this] {
+    if (finishing()) return kFlushPlane;
+    const ShadedGroup<P>* g = in_.pops() ? in_.entry(in_.pops() - 1) : nullptr;
+    return g ? g->pos.plane : -1;
+  };
+  b.unit(name(), activity, plane, "no usable group on " + in_.name(), "never");
+  s.add_level(name() + ".flushing", 1, "finishing the last section's rays into the base-plane memory",
+              [this] { return uint64_t(finishing()); }, rate::kPerPlane);
+  s.add_total(name() + ".pixels_written", sim::bits_for(uint64_t(frame_.base_width) * uint64_t(frame_.base_height)),
+              "rays finished into the base-plane memory", [this] { return pixels_written; }, rate::kPerPlane);
+  // As wide as the SRAM's ports: the lanes' and the mover's.
+  s.add_increase(states_.name() + ".reads", sim::bits_for(states_.read_ports()), "ray-state reads this cycle",
+                 [this] { return states_.reads(); }, rate::kPerBeam);
+  s.add_increase(states_.name() + ".writes", sim::bits_for(states_.write_ports()), "ray-state writes this cycle",
+                 [this] { return states_.writes(); }, rate::kPerBeam);
+  b.counter("samples", "samples", [this] { return samples; });  // the summary's
 }
 
 template <int P>
@@ -228,7 +255,8 @@ inline void Compositor<P>::update(ops::RayState& r, const ShadedGroup<P>& g, int
 }
 
 template <int P>
-void Compositor<P>::tick(sim::Fifo<ShadedGroup<P>>& in) {
+void Compositor<P>::tick() {
+  sim::Fifo<ShadedGroup<P>>& in = in_;
   if (finished_) return;
   bool composited = false;
   if (stalls && stalls->stall()) {

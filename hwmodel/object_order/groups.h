@@ -17,11 +17,17 @@
 #include <type_traits>
 
 #include "golden/arith/arith.h"
+#include "golden/frame/frame.h"
 
 namespace vpsim::hw {
 
+// The chip's C for a frame: colours travel with the samples only with pre-classification.
+inline bool carries_colours(const FrameSetup& f) { return f.order == ClassifyOrder::Pre; }
+
 inline constexpr int kMaxLanes = 16;
 inline constexpr int kLaneCounts[] = {1, 2, 4, 8, 16};  // the values of P the chip is built for
+// X(P) for every P of kLaneCounts: a stage's .cpp instantiates its template with it.
+#define VPSIM_FOR_LANE_COUNTS(X) X(1) X(2) X(4) X(8) X(16)
 
 // Per-voxel-column quantities carried through interpolation, in this order:
 // V(t), V(t+1), Dk(t), Dk(t+1) [, RGBA(t), RGBA(t+1) for pre-classification].
@@ -34,7 +40,7 @@ struct NoColours {};
 template <int P, bool C>
 using ColourLanes = std::conditional_t<C, std::array<arith::Rgba, P>, NoColours>;
 
-// Where a group is: section (index in processing order, hwmodel/sections.h),
+// Where a group is: section (index in processing order, hwmodel/object_order/sections.h),
 // plane, beam j of the sample grid (-1 .. Nj), group g of the beam (lane q
 // holds sample-grid column i = section.col0 + g*P + q). 16 bytes, so the lane
 // arrays after it start at offset 16 (the base plane's limit of 2^28 pixels

@@ -27,9 +27,9 @@
 
 #include "golden/frame/image.h"
 #include "golden/arith/sample_ops.h"
-#include "hwmodel/groups.h"
-#include "hwmodel/sections.h"
-#include "hwmodel/stage.h"
+#include "hwmodel/object_order/groups.h"
+#include "hwmodel/object_order/sections.h"
+#include "hwmodel/object_order/stage.h"
 #include "sim/sram.h"
 
 namespace vpsim::hw {
@@ -39,21 +39,20 @@ struct CompositorConfig {
   uint64_t section_memory_states = 0;  // its capacity in ray states; 0 = as many as the frame needs
 };
 
-template <int P>  // lanes (hwmodel/groups.h); instantiated in compositor.cpp for every P of kLaneCounts
-class Compositor {
+template <int P>  // lanes (hwmodel/object_order/groups.h); instantiated in compositing.cpp for every P of kLaneCounts
+class Compositor final : public Stage {
  public:
   // `planes`: the planes of every section in processing order. Throws
   // ConfigError if the section memory cannot hold what the frame needs.
   Compositor(const sim::Clock& clock, const FrameSetup& frame, const std::vector<Section>& sections,
-             const std::vector<int>& planes, const CompositorConfig& config);
+             const std::vector<int>& planes, const CompositorConfig& config, sim::Fifo<ShadedGroup<P>>& in);
   // Flattened: the lane loop, with its Sram accesses and the golden's
   // per-sample steps, inline (the rare paths stay calls: noinline below).
-  [[gnu::flatten]] void tick(sim::Fifo<ShadedGroup<P>>& in);
+  [[gnu::flatten]] void tick();
   bool done() const { return finished_; }
   const Image& base_plane() const { return base_; }
   bool finishing() const { return finishing_; }  // for traces: the last section's rays are being finished
-  sim::Sram<ops::RayState>& states() { return states_; }
-  Activity activity;
+  const sim::Sram<ops::RayState>& states() const { return states_; }
   uint64_t composites = 0, samples = 0;
   uint64_t move_waits = 0;          // cycles a group waited for the mover
   uint64_t moves = 0;               // rays moved (finished, to or from the section memory)
@@ -63,10 +62,14 @@ class Compositor {
   uint64_t section_memory_writes = 0, section_memory_reads = 0;
   uint64_t pixels_written = 0;
   uint64_t section_memory_peak_states = 0, section_memory_needed_states = 0;
-  // Its counters as stats ("compositing.*", "section_memory.*"); the activity and
-  // the ray-state SRAM are registered beside the other units' and SRAMs.
-  void register_stats(sim::Stats& stats) const;
-  std::optional<sim::StallInjector> stalls;
+  // Its counters ("compositing.*", "section_memory.*") and the ray-state SRAM.
+  void register_stats(sim::Registry& registry) override;
+  void register_probes(ProbeBuilder& probes) const override;
+  // Ray moves are progress too (a slow section memory).
+  void progress_counters(std::vector<const uint64_t*>& out) const override {
+    Stage::progress_counters(out);
+    out.push_back(&moves);
+  }
 
  private:
   struct Window {  // the rays of one plane of one section: u in [u0, u1], v in [v0, v1]
@@ -135,6 +138,7 @@ class Compositor {
   const sim::Clock& clock_;
   const FrameSetup& frame_;
   const std::vector<Section>& sections_;
+  sim::Fifo<ShadedGroup<P>>& in_;
   int last_plane_;
   CompositorConfig config_;
   int cw_ = 1, ch_ = 1;

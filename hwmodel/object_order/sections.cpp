@@ -1,4 +1,4 @@
-#include "hwmodel/sections.h"
+#include "hwmodel/object_order/sections.h"
 
 #include <algorithm>
 #include <climits>

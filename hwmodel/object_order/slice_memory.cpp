@@ -1,4 +1,4 @@
-#include "hwmodel/slice_memory.h"
+#include "hwmodel/object_order/slice_memory.h"
 
 #include <algorithm>
 #include <bit>
@@ -6,6 +6,7 @@
 #include <type_traits>
 
 #include "golden/input/errors.h"
+#include "hwmodel/probe_builder.h"
 
 namespace vpsim::hw {
 
@@ -29,7 +30,7 @@ int burst_extent(const VoxelMapper& m, int a) {
 // edge copies can land in one bank in one cycle.
 SliceMemory::SliceMemory(const sim::Clock& clock, const FrameSetup& frame, int pipelines, int slots, int groups,
                          int voxel_bits)
-    : pipelines_(pipelines), slots_(slots),
+    : Unit(clock, "slices"), pipelines_(pipelines), slots_(slots),
       layout_{std::countr_zero(unsigned(pipelines)), groups, frame.pdims[1] + 2},  // beams -1 .. Nj
       banks_(clock, "slices", unsigned(pipelines), size_t(slots) * size_t(frame.pdims[1] + 2) * size_t(groups),
              unsigned(voxel_bits), 4, kWritePorts) {
@@ -38,9 +39,23 @@ SliceMemory::SliceMemory(const sim::Clock& clock, const FrameSetup& frame, int p
 
 void SliceMemory::register_stats(sim::Registry& registry) { registry.add(banks_); }
 
+void SliceMemory::register_probes(ProbeBuilder& b) const {
+  sim::ProbeSet& s = b.signals();
+  const auto& banks = banks_;
+  for (int q = 0; q < pipelines_; ++q) {
+    const std::string n = banks.bank_name(unsigned(q));
+    s.add_increase(n + ".reads", sim::bits_for(4), "voxel reads this cycle (the sequencer's four slices)",
+                   [&banks] { return banks.reads(); }, rate::kActivity);
+    s.add_increase(n + ".writes", sim::bits_for(kWritePorts), "voxel writes this cycle (the loader)",
+                   [&banks, q] { return banks.writes(unsigned(q)); }, rate::kMemory);
+  }
+  // The sum of the banks' "slices.bank<q>.reads": a row read reads every bank.
+  b.counter(banks.name() + ".reads", "voxels", [this] { return uint64_t(pipelines_) * banks_.reads(); });
+}
+
 SliceLoader::SliceLoader(const sim::Clock& clock, const FrameSetup& frame, VoxelMemory& memory, SliceMemory& slices,
                          std::vector<int> order, std::vector<Section> sections, int burst_depth)
-    : clock_(clock), frame_(frame), memory_(memory), slices_(slices), nk_(frame.pdims[2]), order_(std::move(order)),
+    : Unit(clock, "loader"), clock_(clock), frame_(frame), memory_(memory), slices_(slices), nk_(frame.pdims[2]), order_(std::move(order)),
       sections_(std::move(sections)) {
   VPSIM_CHECK(int(order_.size()) == nk_ && !sections_.empty() && slices.slots() <= nk_);
   entries_ = int(sections_.size()) * nk_;
@@ -136,7 +151,7 @@ void SliceLoader::allocate_next() {
         queue_.push_back({b, n / nk_});
       }
     }
-    progress_ = true;
+    ++progress_;
   }
 }
 
@@ -170,7 +185,7 @@ void SliceLoader::issue() {
   covers_until_[b] = allocated_;  // every entry with a slot now gets its voxels
   ++requested_;
   ++next_request_;
-  progress_ = true;
+  ++progress_;
 }
 
 // The copies of edge voxel (i, j) of entry n, local column l, within the
@@ -202,7 +217,7 @@ void SliceLoader::write_back() {
   });
   if (w == first) return;
   writes_ += uint64_t(w - first);
-  progress_ = true;
+  ++progress_;
   pending_head_ += size_t(w - first);
   if (pending_head_ == pending_end_) pending_head_ = pending_end_ = 0;
 }
@@ -287,7 +302,7 @@ void SliceLoader::tick() {
   auto& responses = memory_.response_fifo();
   for (int k = 0; k < 2 && responses.can_pop() && pending_end_ - pending_head_ < kWriteBuffer; ++k) {
     accept(responses.pop());
-    progress_ = true;
+    ++progress_;
   }
   if (can_allocate()) allocate_next();
   // The common wait, a full FIFO for the next burst, tested here without the call.
@@ -295,6 +310,7 @@ void SliceLoader::tick() {
 }
 
 void SliceLoader::register_stats(sim::Registry& registry) {
+  registry.add_unit(name(), [this] { return std::string(done() ? "done" : "loading"); });
   auto& s = registry.stats();
   s.add_counter("loader.bursts_requested", "bursts", "burst reads issued to the voxel memory", &requested_);
   s.add_counter("loader.bursts_reread", "bursts", "bursts read more than once (their voxels had no slot)", &reread_);
@@ -304,6 +320,31 @@ void SliceLoader::register_stats(sim::Registry& registry) {
                 &peak_pending_);
   s.add_counter("loader.slice_writes", "voxels", "voxel writes into the slice memories, edge copies included",
                 &writes_);
+}
+
+void SliceLoader::register_probes(ProbeBuilder& b) const {
+  sim::ProbeSet& s = b.signals();
+  const std::string& n = name();
+  const uint64_t slots = uint64_t(slices_.slots());
+  // Slice slots holding a slice still needed (entries are in loading order).
+  auto used = [this] { return uint64_t(allocated_ - std::min(allocated_, released_)); };
+  s.add_level(n + ".slots_used", sim::bits_for(slots), "slice slots holding a slice still needed", used,
+              rate::kPerPlane);
+  s.add_level(n + ".slices_complete", sim::bits_for(slots), "of those, slices wholly on chip", [this] {
+    uint64_t k = 0;
+    for (int e = std::max(0, released_); e < allocated_; ++e) k += complete(e);
+    return k;
+  }, rate::kPerPlane);
+  s.add_level(n + ".write_buffer", sim::bits_for(pending_.size()), "voxel writes waiting in the de-skew buffer",
+              [this] { return uint64_t(write_buffer()); }, rate::kMemory);
+  s.add_level(n + ".request_queue", sim::bits_for(2 * uint64_t(memory_.mapper().bursts())),
+              "bursts queued, not yet requested", [this] { return uint64_t(queued_bursts()); }, rate::kMemory);
+  s.add_increase(n + ".bursts_requested", 1, "a burst request issued this cycle", [this] { return requested_; },
+                 rate::kMemory);
+  b.buffer(n + ".slots_used", slots, used);
+  b.buffer(n + ".write_buffer", kWriteBuffer, [this] { return uint64_t(write_buffer()); });
+  b.counter(n + ".bursts_requested", "bursts", [this] { return requested_; });
+  b.counter(n + ".slice_writes", "voxels", [this] { return writes_; });
 }
 
 }  // namespace vpsim::hw

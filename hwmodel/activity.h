@@ -1,14 +1,11 @@
-// Helpers every pipeline stage uses: per-unit activity counters and each
-// stage's copy of the plane registers.
+// What a pipeline unit did in each cycle, counted: the busy / starved /
+// blocked / stalled split that stats.json, the waveforms and the timeline show.
 #pragma once
 
 #include <cstdint>
 #include <string>
 
-#include "golden/frame/frame.h"
-#include "sim/fifo.h"
-#include "sim/registry.h"
-#include "sim/stall.h"
+#include "sim/stats.h"
 
 namespace vpsim::hw {
 
@@ -24,23 +21,6 @@ struct Activity {
     s.add_counter(unit + ".blocked", "cycles", "cycles its output FIFO was full", &blocked);
     s.add_counter(unit + ".stalled", "cycles", "cycles lost to injected random stalls", &stalled);
   }
-};
-
-// A stage's plane registers (the ray template of the group's plane), loaded
-// when the first group of a new plane reaches the stage.
-class PlaneRegisters {
- public:
-  const PlaneGeometry& of(const FrameSetup& f, int plane) {
-    if (plane != plane_) {
-      geometry_ = plane_geometry(f, plane);
-      plane_ = plane;
-    }
-    return geometry_;
-  }
-
- private:
-  int plane_ = -1;
-  PlaneGeometry geometry_;
 };
 
 }  // namespace vpsim::hw
