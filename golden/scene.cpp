@@ -26,6 +26,7 @@
 #include "errors.h"
 #include "golden/input_file.h"
 #include "golden/quote.h"
+#include "golden/toml_keys.h"
 #include "golden/toml_reader.h"
 #include "golden/toml_text.h"
 
@@ -104,24 +105,12 @@ const char* to_string(ClipKeep v) { return name_of(v); }
 
 namespace {
 
-// ------------------------------------------------------------ text
-
-std::string toml_float(double v) {
-  std::string s = number_text(v);
-  if (s.find_first_of(".eni") == std::string::npos) s += ".0";  // "30" -> "30.0"
-  return s;
-}
-
-// ------------------------------------------------------------ reading
+// ------------------------------------------------------------ the key list
+// (golden/toml_keys.h): each table's keys once, read and written from it
 
 constexpr double kMaxShadingCoefficient = 1000;
 
 using Table = TomlTable;
-
-template <class E>
-E choice(Table& t, std::string_view k, E def) {
-  return t.choice(k, def, EnumNames<E>::list);
-}
 
 bool is_zero(const Vec3d& v) { return v[0] == 0 && v[1] == 0 && v[2] == 0; }
 double length(const Vec3d& v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
@@ -137,44 +126,61 @@ bool parallel(const Vec3d& a0, const Vec3d& b0) {  // for non-zero a0, b0 of any
 }
 std::string pair_text(const std::array<double, 2>& a) { return list_text(a); }
 
-// [lo, hi] with lo < hi, or lo <= hi when `allow_equal`; none when absent.
-std::optional<std::array<double, 2>> interval(Table& t, std::string_view k, bool allow_equal) {
-  auto v = t.numbers<2>(k);
-  if (v)
-    t.require(allow_equal ? (*v)[0] <= (*v)[1] : (*v)[0] < (*v)[1], k,
-              allow_equal ? "[lo, hi] with lo <= hi" : "[lo, hi] with lo < hi", pair_text(*v));
-  return v;
-}
+template <class E>
+constexpr const auto& names = EnumNames<E>::list;
 
-void read_volume(Table t, Scene::VolumeSection& v) {
-  v.source = t.string("source", v.source);
-  v.bits = int(t.integer_of("bits", v.bits, {0, 8, 12, 16}));
-  v.window = interval(t, "window", false);
-  v.spacing = t.numbers<3>("spacing", above(0));
-  v.max_mib = t.number("max_mib", v.max_mib, above(0));
-}
+// Checks of one key's value (golden/toml_keys.h's Check).
+struct NonZero {
+  void operator()(Table& t, std::string_view k, const Vec3d& v) const {
+    t.require(!is_zero(v), k, "non-zero", list_text(v));
+  }
+};
+// [lo, hi] with lo < hi, or lo <= hi when `allow_equal`.
+struct Interval {
+  bool allow_equal;
+  void operator()(Table& t, std::string_view k, const std::array<double, 2>& v) const {
+    t.require(allow_equal ? v[0] <= v[1] : v[0] < v[1], k,
+              allow_equal ? "[lo, hi] with lo <= hi" : "[lo, hi] with lo < hi", pair_text(v));
+  }
+};
 
-void read_view(Table t, Scene::ViewSection& v) {
-  v.azimuth = t.number("azimuth", v.azimuth);
-  v.elevation = t.number("elevation", v.elevation);
-  v.roll = t.number("roll", v.roll);
-  v.direction = t.numbers<3>("direction");
-  if (v.direction) t.require(!is_zero(*v.direction), "direction", "non-zero", list_text(*v.direction));
-  v.up = t.numbers<3>("up", v.up);
-  t.require(!is_zero(v.up), "up", "non-zero", list_text(v.up));
-  if (v.direction && !is_zero(*v.direction) && !is_zero(v.up))
-    if (parallel(v.up, *v.direction))
-      t.error("up", "must not be parallel to view.direction " + list_text(*v.direction) + ", got " +
-                        list_text(v.up));
-  v.width = int(t.integer("width", v.width, 1, 16384));
-  v.height = int(t.integer("height", v.height, 1, 16384));
-  v.zoom = t.number("zoom", v.zoom, above(0));
-  v.background = t.numbers<3>("background", v.background, in(0, 1));
-}
+}  // namespace
 
-void read_gradient_modulation(Table t, Scene::ClassificationSection::GradientModulation& g) {
-  g.mode = choice(t, "mode", g.mode);
-  g.threshold = t.number("threshold", g.threshold, at_least(0));
+template <>
+struct KeyList<Scene::VolumeSection> {
+  template <class Io, class V>
+  static void keys(Io& io, V& v) {
+    io.string("source", v.source);
+    io.integer_of("bits", v.bits, {0, 8, 12, 16});
+    io.maybe_numbers("window", v.window, kAny, "the source's value range", Interval{false});
+    io.maybe_numbers("spacing", v.spacing, above(0), "the file's spacing");
+    io.number("max_mib", v.max_mib, above(0));
+  }
+};
+
+template <>
+struct KeyList<Scene::ViewSection> {
+  template <class Io, class V>
+  static void keys(Io& io, V& v) {
+    io.number("azimuth", v.azimuth);
+    io.number("elevation", v.elevation);
+    io.number("roll", v.roll);
+    io.maybe_numbers("direction", v.direction, kAny, "from azimuth and elevation", NonZero{});
+    io.numbers("up", v.up, kAny, NonZero{});
+    if constexpr (Io::reading)
+      if (v.direction && !is_zero(*v.direction) && !is_zero(v.up) && parallel(v.up, *v.direction))
+        io.table().error("up", "must not be parallel to view.direction " + list_text(*v.direction) +
+                                   ", got " + list_text(v.up));
+    io.integer("width", v.width, 1, 16384);
+    io.integer("height", v.height, 1, 16384);
+    io.number("zoom", v.zoom, above(0));
+    io.numbers("background", v.background, in(0, 1));
+  }
+};
+
+namespace {
+
+void read_gradient_points(Table& t, Scene::ClassificationSection::GradientModulation& g) {
   if (auto rows = t.rows<2>("points", "[|gradient|, factor]")) {
     g.points = *rows;
     t.require(g.points.size() >= 2, "points", "at least 2 [|gradient|, factor] pairs",
@@ -191,13 +197,18 @@ void read_gradient_modulation(Table t, Scene::ClassificationSection::GradientMod
   } else if (g.mode == GmMode::Table) {
     t.error("points", "required when classification.gradient_modulation.mode = \"table\"");
   }
-  g.opacity = t.boolean("opacity", g.opacity);
-  g.diffuse = t.boolean("diffuse", g.diffuse);
-  g.specular = t.boolean("specular", g.specular);
 }
 
-void read_classification(Table t, Scene::ClassificationSection& c) {
-  c.order = choice(t, "order", c.order);
+// On one line: [[0.0, 0.0], [0.5, 1.0]]; none when there are none.
+void write_gradient_points(KeyWriter& w, const std::vector<std::array<double, 2>>& points) {
+  if (points.empty()) return;
+  std::string text = "[";
+  for (size_t i = 0; i < points.size(); ++i) text += (i ? ", " : "") + list_text(points[i], toml_float);
+  w.line("points", text + "]");
+}
+
+// `points` or `table_file`, one or the other; neither is the default points.
+void read_points_or_file(Table& t, Scene::ClassificationSection& c) {
   auto rows = t.rows<5>("points", "[value, r, g, b, a]");
   c.table_file = t.string("table_file", c.table_file);
   if (rows && t.has("table_file")) {
@@ -218,107 +229,190 @@ void read_classification(Table t, Scene::ClassificationSection& c) {
   } else if (c.table_file.empty()) {
     c.points = default_tf_points();
   }
-  c.table_size = int(t.integer("table_size", c.table_size, 256, 4096));
-  c.opacity_correction = t.boolean("opacity_correction", c.opacity_correction);
-  c.reference_spacing = t.number("reference_spacing", c.reference_spacing, at_least(0));
-  c.preintegration_size = int(t.integer("preintegration_size", c.preintegration_size, 16, 1024));
-  read_gradient_modulation(t.table("gradient_modulation"), c.gradient_modulation);
 }
 
-void read_shading(Table t, Scene::ShadingSection& s) {
-  s.enabled = t.boolean("enabled", s.enabled);
-  s.ambient = t.number("ambient", s.ambient, at_least(0));
-  s.diffuse = t.number("diffuse", s.diffuse, at_least(0));
-  s.specular = t.number("specular", s.specular, at_least(0));
-  // Bounded so that a shaded sample, at most ambient + 8 diffuse + 8 specular
-  // (8 lights of colour <= 1), stays finite in float through compositing.
-  for (auto [key, value] : {std::pair{"ambient", s.ambient}, {"diffuse", s.diffuse}, {"specular", s.specular}})
-    if (value > kMaxShadingCoefficient)
-      t.error(key, "must be <= " + number_text(kMaxShadingCoefficient) + ", got " + number_text(value));
-  s.exponent = t.number("exponent", s.exponent, in(1, 128));
-  auto lights = t.tables("lights");
-  if (!lights) {
-    s.lights = default_lights();
-    return;
+// One point a line.
+void write_points_or_file(KeyWriter& w, const Scene::ClassificationSection& c) {
+  if (!c.table_file.empty()) return w.string("table_file", c.table_file);
+  std::string text = "[\n";
+  for (const TfPoint& p : c.points)
+    text += "  " + list_text(std::array<double, 5>{p.value, p.r, p.g, p.b, p.a}, toml_float) + ",\n";
+  w.line("points", text + "]");
+}
+
+}  // namespace
+
+template <>
+struct KeyList<Scene::ClassificationSection::GradientModulation> {
+  template <class Io, class V>
+  static void keys(Io& io, V& g) {
+    io.choice("mode", g.mode, names<GmMode>);
+    io.number("threshold", g.threshold, at_least(0));
+    if constexpr (Io::reading) read_gradient_points(io.table(), g);
+    else write_gradient_points(io, g.points);
+    io.boolean("opacity", g.opacity);
+    io.boolean("diffuse", g.diffuse);
+    io.boolean("specular", g.specular);
   }
-  t.require(lights->size() <= 8, "lights", "at most 8 lights", std::to_string(lights->size()));
-  for (Table& lt : *lights) {
-    Light l;
-    l.direction = lt.numbers<3>("direction", l.direction);
-    lt.require(!is_zero(l.direction), "direction", "non-zero", list_text(l.direction));
-    l.color = lt.numbers<3>("color", l.color, in(0, 1));
-    s.lights.push_back(l);
+};
+
+template <>
+struct KeyList<Scene::ClassificationSection> {
+  template <class Io, class V>
+  static void keys(Io& io, V& c) {
+    io.choice("order", c.order, names<ClassifyOrder>);
+    if constexpr (Io::reading) read_points_or_file(io.table(), c);
+    else write_points_or_file(io, c);
+    io.integer("table_size", c.table_size, 256, 4096);
+    io.boolean("opacity_correction", c.opacity_correction);
+    io.number("reference_spacing", c.reference_spacing, at_least(0));
+    io.integer("preintegration_size", c.preintegration_size, 16, 1024);
+    io.table("gradient_modulation", c.gradient_modulation);
   }
-}
+};
 
-void read_compositing(Table t, Scene::CompositingSection& c) {
-  c.mode = choice(t, "mode", c.mode);
-  c.lmip_threshold = t.number("lmip_threshold", c.lmip_threshold, in(0, 1));
-  c.early_termination = t.number("early_termination", c.early_termination, in(0, 1));
-}
+template <>
+struct KeyList<Light> {
+  template <class Io, class V>
+  static void keys(Io& io, V& l) {
+    io.numbers("direction", l.direction, kAny, NonZero{});
+    io.numbers("color", l.color, in(0, 1));
+  }
+};
 
-void read_sampling(Table t, Scene::SamplingSection& s) {
-  s.supersampling = int(t.integer_of("supersampling", s.supersampling, {1, 2, 4, 8}));
-  s.interpolation = choice(t, "interpolation", s.interpolation);
-  s.gradient = choice(t, "gradient", s.gradient);
-  if (s.interpolation == Interpolation::Nearest && s.supersampling != 1)
-    t.error("interpolation", "\"nearest\" requires sampling.supersampling = 1, got " +
-                                 std::to_string(s.supersampling));
-}
+template <>
+struct KeyList<Scene::ShadingSection> {
+  template <class Io, class V>
+  static void keys(Io& io, V& s) {
+    io.boolean("enabled", s.enabled);
+    io.number("ambient", s.ambient, at_least(0));
+    io.number("diffuse", s.diffuse, at_least(0));
+    io.number("specular", s.specular, at_least(0));
+    // Bounded so that a shaded sample, at most ambient + 8 diffuse + 8 specular
+    // (8 lights of colour <= 1), stays finite in float through compositing.
+    if constexpr (Io::reading)
+      for (auto [key, value] : {std::pair{"ambient", s.ambient}, {"diffuse", s.diffuse}, {"specular", s.specular}})
+        if (value > kMaxShadingCoefficient)
+          io.table().error(key, "must be <= " + number_text(kMaxShadingCoefficient) + ", got " + number_text(value));
+    io.number("exponent", s.exponent, in(1, 128));
+    io.tables("lights", s.lights, 8, "at most 8 lights", default_lights);
+  }
+};
 
-void read_crop(Table t, Scene::CropSection& c) {
-  c.enabled = t.boolean("enabled", c.enabled);
-  c.preset = choice(t, "preset", c.preset);
+template <>
+struct KeyList<Scene::CompositingSection> {
+  template <class Io, class V>
+  static void keys(Io& io, V& c) {
+    io.choice("mode", c.mode, names<CompositeMode>);
+    io.number("lmip_threshold", c.lmip_threshold, in(0, 1));
+    io.number("early_termination", c.early_termination, in(0, 1));
+  }
+};
+
+template <>
+struct KeyList<Scene::SamplingSection> {
+  template <class Io, class V>
+  static void keys(Io& io, V& s) {
+    io.integer_of("supersampling", s.supersampling, {1, 2, 4, 8});
+    io.choice("interpolation", s.interpolation, names<Interpolation>);
+    io.choice("gradient", s.gradient, names<GradientEstimator>);
+    if constexpr (Io::reading)
+      if (s.interpolation == Interpolation::Nearest && s.supersampling != 1)
+        io.table().error("interpolation", "\"nearest\" requires sampling.supersampling = 1, got " +
+                                              std::to_string(s.supersampling));
+  }
+};
+
+namespace {
+
+// A preset sets the mask: a mask given with it must be the preset's.
+void read_mask(Table& t, Scene::CropSection& c) {
   c.mask = unsigned(t.integer("mask", c.mask, 0, 0x7ffffff));
-  if (c.preset != CropPreset::None) {
-    unsigned preset_mask = crop_preset_mask(c.preset);
-    if (t.has("mask") && c.mask != preset_mask) {
-      std::ostringstream os;
-      os << std::hex << "absent (or 0x" << preset_mask << ") with crop.preset = \""
-         << to_string(c.preset) << "\", got 0x" << c.mask;
-      t.error("mask", "must be " + os.str());
-    }
-    c.mask = preset_mask;
+  if (c.preset == CropPreset::None) return;
+  unsigned preset_mask = crop_preset_mask(c.preset);
+  if (t.has("mask") && c.mask != preset_mask) {
+    std::ostringstream os;
+    os << std::hex << "absent (or 0x" << preset_mask << ") with crop.preset = \"" << to_string(c.preset)
+       << "\", got 0x" << c.mask;
+    t.error("mask", "must be " + os.str());
   }
-  c.x = interval(t, "x", true).value_or(c.x);
-  c.y = interval(t, "y", true).value_or(c.y);
-  c.z = interval(t, "z", true).value_or(c.z);
+  c.mask = preset_mask;
 }
 
-void read_clip(Table t, ClipPlane& p) {
-  p.normal = t.numbers<3>("normal", p.normal);
-  t.require(!is_zero(p.normal), "normal", "non-zero", list_text(p.normal));
-  double len = length(p.normal);
-  if (!is_zero(p.normal) && !(len >= 1e-150 && len <= 1e150)) {  // tiny or huge: sqrt(n·n) under/overflows
-    p.normal = rescaled(p.normal);
-    len = length(p.normal);
+// In hex: 0x7ffffff.
+void write_mask(KeyWriter& w, const Scene::CropSection& c) {
+  std::ostringstream mask;
+  mask << "0x" << std::hex << (c.preset == CropPreset::None ? c.mask : crop_preset_mask(c.preset));
+  w.line("mask", mask.str());
+}
+
+// A unit normal (a non-zero one; zero is an error already).
+void normalise(Vec3d& n) {
+  double len = length(n);
+  if (!is_zero(n) && !(len >= 1e-150 && len <= 1e150)) {  // tiny or huge: sqrt(n·n) under/overflows
+    n = rescaled(n);
+    len = length(n);
   }
   if (len > 0 && std::abs(len - 1) > 1e-12)  // keeps a re-read of a unit normal exact
-    for (double& x : p.normal) x /= len;
-  p.distance = t.number("distance", p.distance);
-  p.thickness = t.number("thickness", above(0));
-  p.falloff = t.number("falloff", p.falloff, at_least(0));
-  p.keep = choice(t, "keep", p.keep);
+    for (double& x : n) x /= len;
 }
+
+}  // namespace
+
+template <>
+struct KeyList<Scene::CropSection> {
+  template <class Io, class V>
+  static void keys(Io& io, V& c) {
+    io.boolean("enabled", c.enabled);
+    io.choice("preset", c.preset, names<CropPreset>);
+    if constexpr (Io::reading) read_mask(io.table(), c);
+    else write_mask(io, c);
+    io.numbers("x", c.x, kAny, Interval{true});
+    io.numbers("y", c.y, kAny, Interval{true});
+    io.numbers("z", c.z, kAny, Interval{true});
+  }
+};
+
+template <>
+struct KeyList<ClipPlane> {
+  template <class Io, class V>
+  static void keys(Io& io, V& p) {
+    io.numbers("normal", p.normal, kAny, NonZero{});
+    if constexpr (Io::reading) normalise(p.normal);
+    io.number("distance", p.distance);
+    io.maybe_number("thickness", p.thickness, above(0), nullptr);
+    io.number("falloff", p.falloff, at_least(0));
+    io.choice("keep", p.keep, names<ClipKeep>);
+  }
+};
+
+template <>
+struct KeyList<Scene> {
+  template <class Io, class V>
+  static void keys(Io& io, V& s) {
+    io.table("volume", s.volume);
+    io.table("view", s.view);
+    io.table("classification", s.classification);
+    io.table("shading", s.shading);
+    io.table("compositing", s.compositing);
+    io.table("sampling", s.sampling);
+    io.table("crop", s.crop);
+    io.tables("clip", s.clip, 4, "at most 4 planes", nullptr);
+    if constexpr (Io::reading)
+      if (s.classification.order == ClassifyOrder::Preintegrated &&
+          s.compositing.mode != CompositeMode::FrontToBack)
+        io.table().error("classification.order", std::string("\"preintegrated\" requires compositing.mode = ") +
+                                                     "\"front-to-back\", got \"" + to_string(s.compositing.mode) +
+                                                     "\"");
+  }
+};
+
+namespace {
 
 Scene read_scene(TomlReader& cx, const toml::table& root) {
   Scene s;
-  Table top = cx.open(&root, "");
-  read_volume(top.table("volume"), s.volume);
-  read_view(top.table("view"), s.view);
-  read_classification(top.table("classification"), s.classification);
-  read_shading(top.table("shading"), s.shading);
-  read_compositing(top.table("compositing"), s.compositing);
-  read_sampling(top.table("sampling"), s.sampling);
-  read_crop(top.table("crop"), s.crop);
-  if (auto clips = top.tables("clip")) {
-    top.require(clips->size() <= 4, "clip", "at most 4 planes", std::to_string(clips->size()));
-    for (Table& ct : *clips) read_clip(ct, s.clip.emplace_back());
-  }
-  if (s.classification.order == ClassifyOrder::Preintegrated &&
-      s.compositing.mode != CompositeMode::FrontToBack)
-    cx.error("classification.order", std::string("\"preintegrated\" requires compositing.mode = ") +
-                                         "\"front-to-back\", got \"" + to_string(s.compositing.mode) + "\"");
+  KeyReader top(cx.open(&root, ""));
+  KeyList<Scene>::keys(top, s);
   return s;
 }
 
@@ -415,110 +509,17 @@ Scene default_scene(const std::vector<std::string>& overrides) {
 
 std::string scene_to_toml(const Scene& s) {
   std::ostringstream os;
-  auto kv = [&](const char* k, const std::string& v) { os << k << " = " << v << '\n'; };
-  auto num = [&](const char* k, double v) { kv(k, toml_float(v)); };
-  auto integer = [&](const char* k, int64_t v) { kv(k, std::to_string(v)); };
-  auto boolean = [&](const char* k, bool v) { kv(k, v ? "true" : "false"); };
-  auto str = [&](const char* k, const std::string& v) { kv(k, toml_string(v)); };
-  auto name = [&](const char* k, auto e) { kv(k, toml_string(to_string(e))); };
-  auto list = [&](const char* k, const auto& a) { kv(k, list_text(a, toml_float)); };
-
   os << "# vpsim scene, resolved: every key with the value used (docs/scene.md)\n";
-  const auto& v = s.volume;
-  os << "\n[volume]\n";
-  str("source", v.source);
-  integer("bits", v.bits);
-  if (v.window) list("window", *v.window);
-  else os << "# window: absent = the source's value range\n";
-  if (v.spacing) list("spacing", *v.spacing);
-  else os << "# spacing: absent = the file's spacing\n";
-  num("max_mib", v.max_mib);
-
-  const auto& w = s.view;
-  os << "\n[view]\n";
-  num("azimuth", w.azimuth);
-  num("elevation", w.elevation);
-  num("roll", w.roll);
-  if (w.direction) list("direction", *w.direction);
-  else os << "# direction: absent = from azimuth and elevation\n";
-  list("up", w.up);
-  integer("width", w.width);
-  integer("height", w.height);
-  num("zoom", w.zoom);
-  list("background", w.background);
-
-  const auto& c = s.classification;
-  os << "\n[classification]\n";
-  name("order", c.order);
-  if (!c.table_file.empty()) {
-    str("table_file", c.table_file);
-  } else {
-    os << "points = [\n";
-    for (const TfPoint& p : c.points)
-      os << "  " << list_text(std::array<double, 5>{p.value, p.r, p.g, p.b, p.a}, toml_float) << ",\n";
-    os << "]\n";
-  }
-  integer("table_size", c.table_size);
-  boolean("opacity_correction", c.opacity_correction);
-  num("reference_spacing", c.reference_spacing);
-  integer("preintegration_size", c.preintegration_size);
-  const auto& g = c.gradient_modulation;
-  os << "\n[classification.gradient_modulation]\n";
-  name("mode", g.mode);
-  num("threshold", g.threshold);
-  if (!g.points.empty()) {
-    os << "points = [";
-    for (size_t i = 0; i < g.points.size(); ++i) os << (i ? ", " : "") << list_text(g.points[i], toml_float);
-    os << "]\n";
-  }
-  boolean("opacity", g.opacity);
-  boolean("diffuse", g.diffuse);
-  boolean("specular", g.specular);
-
-  const auto& h = s.shading;
-  os << "\n[shading]\n";
-  boolean("enabled", h.enabled);
-  num("ambient", h.ambient);
-  num("diffuse", h.diffuse);
-  num("specular", h.specular);
-  num("exponent", h.exponent);
-  if (h.lights.empty()) kv("lights", "[]");
-  for (const Light& l : h.lights) {
-    os << "\n[[shading.lights]]\n";
-    list("direction", l.direction);
-    list("color", l.color);
-  }
-
-  os << "\n[compositing]\n";
-  name("mode", s.compositing.mode);
-  num("lmip_threshold", s.compositing.lmip_threshold);
-  num("early_termination", s.compositing.early_termination);
-
-  os << "\n[sampling]\n";
-  integer("supersampling", s.sampling.supersampling);
-  name("interpolation", s.sampling.interpolation);
-  name("gradient", s.sampling.gradient);
-
-  const auto& r = s.crop;
-  os << "\n[crop]\n";
-  boolean("enabled", r.enabled);
-  name("preset", r.preset);
-  std::ostringstream mask;
-  mask << "0x" << std::hex << (r.preset == CropPreset::None ? r.mask : crop_preset_mask(r.preset));
-  kv("mask", mask.str());
-  list("x", r.x);
-  list("y", r.y);
-  list("z", r.z);
-
-  for (const ClipPlane& p : s.clip) {
-    os << "\n[[clip]]\n";
-    list("normal", p.normal);
-    num("distance", p.distance);
-    if (p.thickness) num("thickness", *p.thickness);
-    num("falloff", p.falloff);
-    name("keep", p.keep);
-  }
+  KeyWriter top(os, "");
+  KeyList<Scene>::keys(top, s);
   return os.str();
+}
+
+std::vector<std::string> scene_keys_asked(const std::string& toml_text) {
+  toml::table root = parse_toml(toml_text, "<keys>");
+  TomlReader cx("<keys>");
+  read_scene(cx, root);
+  return cx.known();
 }
 
 }  // namespace vpsim

@@ -134,6 +134,11 @@ Scene default_scene(const std::vector<std::string>& overrides = {});
 // The fully resolved scene as TOML: every key with the value used.
 std::string scene_to_toml(const Scene& scene);
 
+// Every dotted key the reader looks for in `toml_text`, given or not
+// (elements of arrays of tables as "clip.0.normal"), whatever the values;
+// what the tests hold scene_to_toml's keys against.
+std::vector<std::string> scene_keys_asked(const std::string& toml_text);
+
 // The loader's defaults for what the struct leaves empty: the transfer
 // function (an opaque Marschner–Lobb isosurface at 0.5) and one white headlight.
 std::vector<TfPoint> default_tf_points();

@@ -119,6 +119,8 @@ class TomlReader {
   void throw_if_any() const;
   // `msg` about `key` now, unless an unknown key or an earlier problem goes first.
   [[noreturn]] void fail(const std::string& key, const std::string& msg);
+  // Every dotted key looked for so far, in order (with repeats).
+  const std::vector<std::string>& known() const { return known_; }
 
  private:
   friend class TomlTable;
