@@ -556,6 +556,155 @@ TEST(SceneRoundTrip, OutputIsReadable) {
   EXPECT_EQ(text.find("window ="), std::string::npos) << text;  // unset optionals are left out
 }
 
+// ------------------------------------------------------------ one key list
+
+// Two scenes that between them give every key a value other than its
+// default (a preset makes the mask moot, table_file replaces points, nearest
+// needs supersampling 1): what a round trip must carry.
+const char* const kEveryKeyA = R"(
+[volume]
+source = "/data/head.nii.gz"
+bits = 12
+window = [10, 200.5]
+spacing = [0.5, 0.75, 1.25]
+max_mib = 512
+[view]
+azimuth = -45.5
+elevation = 10
+roll = 5
+direction = [1, -1, 0.5]
+up = [0, 0, 1]
+width = 640
+height = 480
+zoom = 1.5
+background = [0.1, 0.2, 0.3]
+[classification]
+order = "pre"
+points = [[0, 0, 0, 0, 0], [0.3, 1, 0.5, 0.25, 0.125], [1, 1, 1, 1, 1]]
+table_size = 256
+opacity_correction = false
+reference_spacing = 0.5
+preintegration_size = 64
+[classification.gradient_modulation]
+mode = "table"
+threshold = 0.25
+points = [[0, 0], [0.5, 0.75], [2, 1]]
+opacity = false
+diffuse = true
+specular = true
+[shading]
+enabled = false
+ambient = 0.1
+diffuse = 0.6
+specular = 0.5
+exponent = 40
+[[shading.lights]]
+direction = [1, 1, 1]
+color = [1, 0.9, 0.8]
+[[shading.lights]]
+direction = [-1, 0, 0]
+color = [0.5, 0.5, 0.5]
+[compositing]
+mode = "lmip"
+lmip_threshold = 0.4
+early_termination = 0.95
+[sampling]
+supersampling = 4
+gradient = "voxel-interpolated"
+[crop]
+enabled = true
+mask = 0x0002000
+x = [10, 20]
+y = [5.5, 30]
+z = [1, 2]
+[[clip]]
+normal = [0, 1, 2]
+distance = -3.5
+thickness = 4
+falloff = 1.5
+keep = "outside"
+)";
+const char* const kEveryKeyB = R"(
+[classification]
+order = "preintegrated"
+table_file = "tf.txt"
+[sampling]
+interpolation = "nearest"
+[crop]
+preset = "cross"
+)";
+
+// Every key of a TOML table, dotted, tables too; elements of arrays of tables
+// as "name.0.key".
+void all_keys(const toml::table& t, const std::string& prefix, std::set<std::string>& out) {
+  for (auto&& [k, v] : t) {
+    std::string key = prefix + std::string(k.str());
+    out.insert(key);
+    if (auto* sub = v.as_table()) all_keys(*sub, key + ".", out);
+    else if (auto* a = v.as_array(); a && !a->empty() && a->get(0)->is_table())
+      for (size_t i = 0; i < a->size(); ++i) all_keys(*a->get(i)->as_table(), key + "." + std::to_string(i) + ".", out);
+  }
+}
+
+TEST(SceneKeys, TheKeysWrittenAreTheKeysTheReaderAsksFor) {
+  std::set<std::string> written, asked;
+  for (const char* text : {kEveryKeyA, kEveryKeyB}) {
+    const std::string out = scene_to_toml(parse(text));
+    all_keys(toml::parse(out), "", written);
+    for (const std::string& k : scene_keys_asked(out)) asked.insert(k);
+  }
+  EXPECT_EQ(written, asked);
+  EXPECT_EQ(asked.size(), 63u);  // docs/scene.md's 51 value keys, a second light's 2, 10 tables
+}
+
+// The toml++ node at dotted `key` of `root` removed.
+void erase_key(toml::table& root, const std::string& key) {
+  toml::node* cur = &root;
+  std::string rest = key;
+  for (size_t dot; (dot = rest.find('.')) != std::string::npos; rest = rest.substr(dot + 1)) {
+    const std::string part = rest.substr(0, dot);
+    if (auto* t = cur->as_table()) cur = t->get(part);
+    else cur = cur->as_array()->get(std::stoul(part));
+  }
+  cur->as_table()->erase(rest);
+}
+
+// A key read but not written would come back as its default: so every value
+// key the reader asks for must, in one of the scenes, change the scene when it
+// is left out of the written text; and the round trip must keep the scene.
+TEST(SceneKeys, WriteBackCarriesEveryKey) {
+  std::set<std::string> asked, carried;
+  for (const char* text : {kEveryKeyA, kEveryKeyB}) {
+    const Scene s = parse(text);
+    const std::string out = scene_to_toml(s);
+    SCOPED_TRACE(out);
+    EXPECT_EQ(parse_scene(out, "<round trip>"), s);
+    for (const std::string& k : scene_keys_asked(out)) asked.insert(k);
+    const toml::table written = toml::parse(out);
+    std::set<std::string> keys;
+    all_keys(written, "", keys);
+    for (const std::string& k : keys) {
+      toml::table without = written;
+      erase_key(without, k);
+      std::ostringstream os;
+      os << without;
+      try {
+        if (!(parse_scene(os.str(), "<without " + k + ">") == s)) carried.insert(k);
+      } catch (const InputError&) {
+        carried.insert(k);  // required here
+      }
+    }
+  }
+  size_t values = 0;
+  for (const std::string& k : asked) {
+    auto next = asked.upper_bound(k);
+    if (next != asked.end() && next->starts_with(k + ".")) continue;  // a table: its keys are checked
+    ++values;
+    EXPECT_TRUE(carried.count(k)) << k << ": read, but the write-back does not carry its value";
+  }
+  EXPECT_EQ(values, 53u);  // docs/scene.md's 51, with a second light
+}
+
 // Every value key of a scene, dotted; keys in arrays of tables as "name.N.key".
 void collect_keys(const toml::table& t, const std::string& prefix, std::set<std::string>& out) {
   for (auto&& [k, v] : t) {
