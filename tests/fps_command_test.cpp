@@ -11,6 +11,7 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -107,8 +108,8 @@ TEST_F(FpsCommand, DefaultSetOneRowPerEntryInEveryFormat) {
     }
   }
   for (const char* h : {"cycles [cycles]", "frame_time [ms]", "fps [frames/s]", "samples_per_s [samples/s]",
-                        "sdram_bandwidth [GB/s]", "row_hit_rate [%]", "onchip_sram [bits]", "sequencer_starved [%]",
-                        "sequencer_blocked [%]", "sim_wall [s]"})
+                        "voxmem.bandwidth_gbs [GB/s]", "voxmem.row_hit_rate [%]", "onchip_sram [bits]",
+                        "interp.sequencer.starved [%]", "interp.sequencer.blocked [%]", "wall_s [s]"})
     EXPECT_NE(std::find(header.begin(), header.end(), h), header.end()) << h;
   EXPECT_EQ(slurp(out / "fps.csv"), r.out);
 
@@ -126,8 +127,8 @@ TEST_F(FpsCommand, DefaultSetOneRowPerEntryInEveryFormat) {
     const double cycles = std::stod(row.at("cycles [cycles]")), mhz = std::stod(row.at("clock [MHz]"));
     EXPECT_NEAR(std::stod(row.at("fps [frames/s]")), mhz * 1e6 / cycles, 1e-6 * mhz * 1e6 / cycles);
     double shares = 0;
-    for (const char* s : {"sequencer_busy [%]", "sequencer_starved [%]", "sequencer_blocked [%]",
-                          "sequencer_stalled [%]", "drain [%]"})
+    for (const char* s : {"interp.sequencer.busy [%]", "interp.sequencer.starved [%]", "interp.sequencer.blocked [%]",
+                          "interp.sequencer.stalled [%]", "drain [%]"})
       shares += std::stod(row.at(s));
     EXPECT_NEAR(shares, 100, 1e-6);
     EXPECT_EQ(row.at("volume [voxels]"), "24x24x24");  // --volume replaces the entries' volumes
@@ -192,6 +193,49 @@ TEST_F(FpsCommand, AgreesWithRunAndTheResolvedFilesRunAgain) {
   EXPECT_EQ(std::stod(rows[1].at("cycles [cycles]")), stats_cycles(dir_ / "s2" / "stats.json"));
 }
 
+// docs/traces.md "Names": a CSV column of one stat is named as the stat, with
+// the value of that stat (in the column's unit); every other column is
+// stats.json's summary, frame or host name, or one of docs/hwmodel.md's
+// derived columns; docs/hwmodel.md lists every column.
+TEST_F(FpsCommand, CsvColumnsAreNamedAsTheirStats) {
+  const fs::path out = dir_ / "o";
+  const Result r = vpsim(std::string("fps ") + kVolume + " --preset vp500 --format csv --out " + out.string(), dir_);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto header = parse_csv(r.out)[0];
+  const auto row = csv_rows(r.out).at(0);
+  const auto j = nlohmann::json::parse(slurp(out / "vp500" / "stats.json"));
+  std::map<std::string, std::pair<double, std::string>> stats;  // value, unit
+  for (const auto& e : j["stats"]) stats[e["name"]] = {e["value"].get<double>(), e["unit"].get<std::string>()};
+  const double cycles = j["summary"]["cycles"]["value"].get<double>();
+  const double mhz = j["summary"]["clock"]["value"].get<double>();
+  const std::set<std::string> derived = {"entry", "hw", "note", "volume_spec", "volume", "utilisation", "drain",
+                                         "published_fps", "published_samples_per_s", "published_tag",
+                                         "published_source", "fps_error", "samples_per_s_error"};
+  const std::string doc = slurp(fs::path(VPSIM_TESTS_DIR) / ".." / "docs" / "hwmodel.md");
+  size_t of_stats = 0;
+  for (const std::string& h : header) {
+    SCOPED_TRACE(h);
+    EXPECT_NE(doc.find("`" + h + "`"), std::string::npos) << "not in docs/hwmodel.md's CSV columns";
+    const std::string name = h.substr(0, h.find(" ["));
+    const std::string unit = h.find(" [") == std::string::npos ? "" : h.substr(h.find(" [") + 2, h.size() - h.find(" [") - 3);
+    if (name.find('.') == std::string::npos) {
+      EXPECT_TRUE(derived.count(name) || j["summary"].contains(name) || j["frame"].contains(name) ||
+                  j["host"].contains(name))
+          << "neither a stat nor a documented name";
+      continue;
+    }
+    ASSERT_TRUE(stats.count(name)) << "named like a stat, but stats.json has no such stat";
+    ++of_stats;
+    const auto& [value, stat_unit] = stats[name];
+    double expected = value;
+    if (unit == "%") expected = stat_unit == "cycles" ? value / cycles * 100 : value * 100;
+    else if (unit == "GB/s" && stat_unit == "bytes/cycle") expected = value * mhz / 1e3;
+    else EXPECT_EQ(unit, stat_unit);
+    EXPECT_NEAR(std::stod(row.at(h)), expected, 1e-9 * std::abs(expected));
+  }
+  EXPECT_EQ(of_stats, 7u);
+}
+
 TEST_F(FpsCommand, SetFileOverridesVolumesAndPublishedFigures) {
   spit(dir_ / "set.toml", R"(description = "test set"
 volume = "builtin:sphere?n=20"
@@ -230,7 +274,7 @@ source = "any size"
   EXPECT_NEAR(std::stod(rows[0].at("fps_error [%]")), (std::stod(rows[0].at("fps [frames/s]")) / 1000 - 1) * 100, 1e-6);
   EXPECT_EQ(rows[1].at("pipelines [pipelines]"), "2");  // the entry's override after the file's value
   EXPECT_EQ(rows[1].at("supersampling [x]"), "2");
-  EXPECT_TRUE(rows[1].at("sdram_peak [GB/s]").empty());  // ideal memory: no peak
+  EXPECT_TRUE(rows[1].at("voxmem.peak_bandwidth [GB/s]").empty());  // ideal memory: no peak
   EXPECT_EQ(rows[2].at("volume [voxels]"), "16x20x24");
   EXPECT_EQ(rows[2].at("published_tag"), "?");
   EXPECT_TRUE(rows[2].at("fps_error [%]").empty());

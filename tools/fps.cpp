@@ -208,10 +208,11 @@ std::string pad(const std::string& s, size_t w, bool right) {
 const char* kLegend =
     "util = samples / (P x cycles). issue, mem wait, back-pr., stall: shares of the frame's cycles in which the "
     "sequencer issued a group, waited for voxel slices (memory), was held by full pipelines (back-pressure), or "
-    "was stalled at random; drain = the rest, after its last group (the pipelines empty, the compositor "
-    "flushes). SDRAM GB/s: voxel bytes delivered per second at the pipeline clock (1 GB = 1e9 B), of the "
-    "modules' peak; row hits: READs to an open row. SRAM: on-chip storage modelled (1 Mbit = 1e6 bits). "
-    "error: model / published - 1. sim s: host time of the simulation (varies).";
+    "was stalled at random (stats interp.sequencer.busy, .starved, .blocked, .stalled); drain = the rest, after "
+    "its last group (the pipelines empty, the compositor flushes). SDRAM GB/s: voxel bytes delivered per second "
+    "at the pipeline clock (voxmem.bandwidth_gbs, 1 GB = 1e9 B), of the modules' peak (voxmem.peak_bandwidth); "
+    "row hits: READs to an open row (voxmem.row_hit_rate). SRAM: on-chip storage modelled (onchip_sram, 1 Mbit = "
+    "1e6 bits). error: model / published - 1. sim s: host time of the simulation (wall_s; varies).";
 
 std::string header_text(const FpsSet& set, const std::string& scene_source) {
   return "vpsim fps: set " + set.name + (set.description.empty() ? "" : " (" + set.description + ")") + "; scene " +
@@ -287,28 +288,39 @@ std::string csv_field(const std::string& s) {
 }
 
 std::string csv_table(const std::vector<Row>& rows) {
+  // A column of one stat is named as that stat (docs/traces.md "Names"); the
+  // others as stats.json's summary, or as documented in docs/hwmodel.md.
   const std::vector<std::string> head = {
-      "entry",           "hw",
-      "note",            "volume_spec",
-      "volume [voxels]", "supersampling [x]",
+      "entry",
+      "hw",
+      "note",
+      "volume_spec",
+      "volume [voxels]",
+      "supersampling [x]",
       "pipelines [pipelines]",
-      "clock [MHz]",     "cycles [cycles]",
-      "frame_time [ms]", "fps [frames/s]",
+      "clock [MHz]",
+      "cycles [cycles]",
+      "frame_time [ms]",
+      "fps [frames/s]",
       "samples [samples]",
       "samples_per_s [samples/s]",
-      "utilisation [%]", "sequencer_busy [%]",
-      "sequencer_starved [%]",
-      "sequencer_blocked [%]",
-      "sequencer_stalled [%]",
-      "drain [%]",       "sdram_bandwidth [GB/s]",
-      "sdram_peak [GB/s]",
-      "row_hit_rate [%]",
+      "utilisation [%]",
+      "interp.sequencer.busy [%]",
+      "interp.sequencer.starved [%]",
+      "interp.sequencer.blocked [%]",
+      "interp.sequencer.stalled [%]",
+      "drain [%]",
+      "voxmem.bandwidth_gbs [GB/s]",
+      "voxmem.peak_bandwidth [GB/s]",
+      "voxmem.row_hit_rate [%]",
       "onchip_sram [bits]",
       "published_fps [frames/s]",
       "published_samples_per_s [samples/s]",
-      "published_tag",   "published_source",
-      "fps_error [%]",   "samples_per_s_error [%]",
-      "sim_wall [s]"};
+      "published_tag",
+      "published_source",
+      "fps_error [%]",
+      "samples_per_s_error [%]",
+      "wall_s [s]"};
   std::string out;
   for (size_t i = 0; i < head.size(); ++i) out.append(i ? "," : "").append(csv_field(head[i]));
   out += "\n";
