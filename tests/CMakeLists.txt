@@ -55,6 +55,12 @@ target_link_libraries(trace_names_test PRIVATE vpsim_hwmodel vpsim_outputs nlohm
 vpsim_test(outputs_test)
 add_dependencies(outputs_test vpsim)
 
+# A second parser of the timeline, independent of traces_test's: written from
+# the Trace Event Format specification, Python stdlib only (Debian 12 packages
+# none); it checks timelines of small runs and refuses broken copies of one.
+add_test(NAME timeline_trace_events
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/timeline/check_trace_events.py --vpsim $<TARGET_FILE:vpsim>)
+
 # Random whole runs of `vpsim run --check` with every trace on (tools/random_runs,
 # docs/reliability.md): a fixed seed, so the same runs every time.
 add_test(NAME random_runs COMMAND ${PROJECT_SOURCE_DIR}/tools/random_runs --runs 20 --seed 1
