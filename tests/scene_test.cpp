@@ -560,70 +560,12 @@ TEST(SceneRoundTrip, OutputIsReadable) {
 
 // Two scenes that between them give every key a value other than its
 // default (a preset makes the mask moot, table_file replaces points, nearest
-// needs supersampling 1): what a round trip must carry.
-const char* const kEveryKeyA = R"(
-[volume]
-source = "/data/head.nii.gz"
-bits = 12
-window = [10, 200.5]
-spacing = [0.5, 0.75, 1.25]
-max_mib = 512
-[view]
-azimuth = -45.5
-elevation = 10
-roll = 5
-direction = [1, -1, 0.5]
-up = [0, 0, 1]
-width = 640
-height = 480
-zoom = 1.5
-background = [0.1, 0.2, 0.3]
-[classification]
-order = "pre"
-points = [[0, 0, 0, 0, 0], [0.3, 1, 0.5, 0.25, 0.125], [1, 1, 1, 1, 1]]
-table_size = 256
-opacity_correction = false
-reference_spacing = 0.5
-preintegration_size = 64
-[classification.gradient_modulation]
-mode = "table"
-threshold = 0.25
-points = [[0, 0], [0.5, 0.75], [2, 1]]
-opacity = false
-diffuse = true
-specular = true
-[shading]
-enabled = false
-ambient = 0.1
-diffuse = 0.6
-specular = 0.5
-exponent = 40
-[[shading.lights]]
-direction = [1, 1, 1]
-color = [1, 0.9, 0.8]
-[[shading.lights]]
-direction = [-1, 0, 0]
-color = [0.5, 0.5, 0.5]
-[compositing]
-mode = "lmip"
-lmip_threshold = 0.4
-early_termination = 0.95
-[sampling]
-supersampling = 4
-gradient = "voxel-interpolated"
-[crop]
-enabled = true
-mask = 0x0002000
-x = [10, 20]
-y = [5.5, 30]
-z = [1, 2]
-[[clip]]
-normal = [0, 1, 2]
-distance = -3.5
-thickness = 4
-falloff = 1.5
-keep = "outside"
-)";
+// needs supersampling 1): what a round trip must carry. A is kFull with the
+// rest of its keys set.
+Scene every_key_a() {
+  return parse(kFull, {"shading.lights.1.color=[0.5, 0.5, 0.5]", "crop.z=[1, 2]", "clip.0.normal=[0, 1, 2]",
+                       "clip.1.distance=2", "clip.1.thickness=1", "clip.1.falloff=0.5", "clip.1.keep=outside"});
+}
 const char* const kEveryKeyB = R"(
 [classification]
 order = "preintegrated"
@@ -648,13 +590,13 @@ void all_keys(const toml::table& t, const std::string& prefix, std::set<std::str
 
 TEST(SceneKeys, TheKeysWrittenAreTheKeysTheReaderAsksFor) {
   std::set<std::string> written, asked;
-  for (const char* text : {kEveryKeyA, kEveryKeyB}) {
-    const std::string out = scene_to_toml(parse(text));
+  for (const Scene& s : {every_key_a(), parse(kEveryKeyB)}) {
+    const std::string out = scene_to_toml(s);
     all_keys(toml::parse(out), "", written);
     for (const std::string& k : scene_keys_asked(out)) asked.insert(k);
   }
   EXPECT_EQ(written, asked);
-  EXPECT_EQ(asked.size(), 63u);  // docs/scene.md's 51 value keys, a second light's 2, 10 tables
+  EXPECT_EQ(asked.size(), 68u);  // docs/scene.md's 51 value keys, a second light's 2 and clip's 5, 10 tables
 }
 
 // The toml++ node at dotted `key` of `root` removed.
@@ -674,8 +616,7 @@ void erase_key(toml::table& root, const std::string& key) {
 // is left out of the written text; and the round trip must keep the scene.
 TEST(SceneKeys, WriteBackCarriesEveryKey) {
   std::set<std::string> asked, carried;
-  for (const char* text : {kEveryKeyA, kEveryKeyB}) {
-    const Scene s = parse(text);
+  for (const Scene& s : {every_key_a(), parse(kEveryKeyB)}) {
     const std::string out = scene_to_toml(s);
     SCOPED_TRACE(out);
     EXPECT_EQ(parse_scene(out, "<round trip>"), s);
@@ -702,7 +643,7 @@ TEST(SceneKeys, WriteBackCarriesEveryKey) {
     ++values;
     EXPECT_TRUE(carried.count(k)) << k << ": read, but the write-back does not carry its value";
   }
-  EXPECT_EQ(values, 53u);  // docs/scene.md's 51, with a second light
+  EXPECT_EQ(values, 58u);  // docs/scene.md's 51, a second light's 2 and clip's 5
 }
 
 // Every value key of a scene, dotted; keys in arrays of tables as "name.N.key".
