@@ -556,6 +556,96 @@ TEST(SceneRoundTrip, OutputIsReadable) {
   EXPECT_EQ(text.find("window ="), std::string::npos) << text;  // unset optionals are left out
 }
 
+// ------------------------------------------------------------ one key list
+
+// Two scenes that between them give every key a value other than its
+// default (a preset makes the mask moot, table_file replaces points, nearest
+// needs supersampling 1): what a round trip must carry. A is kFull with the
+// rest of its keys set.
+Scene every_key_a() {
+  return parse(kFull, {"shading.lights.1.color=[0.5, 0.5, 0.5]", "crop.z=[1, 2]", "clip.0.normal=[0, 1, 2]",
+                       "clip.1.distance=2", "clip.1.thickness=1", "clip.1.falloff=0.5", "clip.1.keep=outside"});
+}
+const char* const kEveryKeyB = R"(
+[classification]
+order = "preintegrated"
+table_file = "tf.txt"
+[sampling]
+interpolation = "nearest"
+[crop]
+preset = "cross"
+)";
+
+// Every key of a TOML table, dotted, tables too; elements of arrays of tables
+// as "name.0.key".
+void all_keys(const toml::table& t, const std::string& prefix, std::set<std::string>& out) {
+  for (auto&& [k, v] : t) {
+    std::string key = prefix + std::string(k.str());
+    out.insert(key);
+    if (auto* sub = v.as_table()) all_keys(*sub, key + ".", out);
+    else if (auto* a = v.as_array(); a && !a->empty() && a->get(0)->is_table())
+      for (size_t i = 0; i < a->size(); ++i) all_keys(*a->get(i)->as_table(), key + "." + std::to_string(i) + ".", out);
+  }
+}
+
+TEST(SceneKeys, TheKeysWrittenAreTheKeysTheReaderAsksFor) {
+  std::set<std::string> written, asked;
+  for (const Scene& s : {every_key_a(), parse(kEveryKeyB)}) {
+    const std::string out = scene_to_toml(s);
+    all_keys(toml::parse(out), "", written);
+    for (const std::string& k : scene_keys_asked(out)) asked.insert(k);
+  }
+  EXPECT_EQ(written, asked);
+  EXPECT_EQ(asked.size(), 68u);  // docs/scene.md's 51 value keys, a second light's 2 and clip's 5, 10 tables
+}
+
+// The toml++ node at dotted `key` of `root` removed.
+void erase_key(toml::table& root, const std::string& key) {
+  toml::node* cur = &root;
+  std::string rest = key;
+  for (size_t dot; (dot = rest.find('.')) != std::string::npos; rest = rest.substr(dot + 1)) {
+    const std::string part = rest.substr(0, dot);
+    if (auto* t = cur->as_table()) cur = t->get(part);
+    else cur = cur->as_array()->get(std::stoul(part));
+  }
+  cur->as_table()->erase(rest);
+}
+
+// A key read but not written would come back as its default: so every value
+// key the reader asks for must, in one of the scenes, change the scene when it
+// is left out of the written text; and the round trip must keep the scene.
+TEST(SceneKeys, WriteBackCarriesEveryKey) {
+  std::set<std::string> asked, carried;
+  for (const Scene& s : {every_key_a(), parse(kEveryKeyB)}) {
+    const std::string out = scene_to_toml(s);
+    SCOPED_TRACE(out);
+    EXPECT_EQ(parse_scene(out, "<round trip>"), s);
+    for (const std::string& k : scene_keys_asked(out)) asked.insert(k);
+    const toml::table written = toml::parse(out);
+    std::set<std::string> keys;
+    all_keys(written, "", keys);
+    for (const std::string& k : keys) {
+      toml::table without = written;
+      erase_key(without, k);
+      std::ostringstream os;
+      os << without;
+      try {
+        if (!(parse_scene(os.str(), "<without " + k + ">") == s)) carried.insert(k);
+      } catch (const InputError&) {
+        carried.insert(k);  // required here
+      }
+    }
+  }
+  size_t values = 0;
+  for (const std::string& k : asked) {
+    auto next = asked.upper_bound(k);
+    if (next != asked.end() && next->starts_with(k + ".")) continue;  // a table: its keys are checked
+    ++values;
+    EXPECT_TRUE(carried.count(k)) << k << ": read, but the write-back does not carry its value";
+  }
+  EXPECT_EQ(values, 58u);  // docs/scene.md's 51, a second light's 2 and clip's 5
+}
+
 // Every value key of a scene, dotted; keys in arrays of tables as "name.N.key".
 void collect_keys(const toml::table& t, const std::string& prefix, std::set<std::string>& out) {
   for (auto&& [k, v] : t) {
