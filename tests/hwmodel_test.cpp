@@ -231,6 +231,11 @@ TEST(HwConfigText, WatchdogMustOutlastTheLongestWait) {
   EXPECT_EQ(config_error_of("", {"watchdog_cycles=100", "memory.mem_clock_mhz=7.9"}).rfind("watchdog_cycles: must be >= ", 0),
             0u);
   EXPECT_NE(config_error_of("", {"watchdog_cycles=100", "stall_rate=0.99"}).find("watchdog_cycles"), std::string::npos);
+  // The machine is named, and an unknown one names the machines there are.
+  const std::string arch = config_error_of("", {"architecture=\"image-order\""});
+  EXPECT_NE(arch.find("architecture"), std::string::npos) << arch;
+  EXPECT_NE(arch.find("object-order"), std::string::npos) << arch;
+  EXPECT_NE(config_error_of("", {"architecture=4"}).find("expected a string"), std::string::npos);
   EXPECT_NE(config_error_of("", {"watchdog_cycles=99", "memory.ideal=true"}).find("must be >= 100"), std::string::npos);
   EXPECT_NE(config_error_of("", {"memory.t_rc=100000", "memory.t_rfc=100000", "memory.t_refi=300000"})
                 .find("watchdog_cycles: must be >= "),
