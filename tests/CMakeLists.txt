@@ -78,6 +78,10 @@ add_test(NAME mutation_list COMMAND ${PROJECT_SOURCE_DIR}/tools/mutate --check)
 
 # The product stands alone: nothing in the tree cites the developers' shared folder
 # (docs/sources.md holds what vpsim takes from the published record).
+# docs/architecture.md's picture of the rooms' links is the CMakeLists'.
+add_test(NAME architecture_links
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_links.py ${PROJECT_SOURCE_DIR})
+
 add_test(NAME stands_alone
          COMMAND sh -c "! grep -rIn --exclude-dir=.git --exclude-dir='build*' --exclude-dir=out -E '\\.\\./shared/(reference|seeds|peers|hooks)' ."
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
