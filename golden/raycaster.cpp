@@ -90,7 +90,7 @@ class Sampler {
   }
 
   float value(const PlaneGeometry& g, int u, int v) const {
-    return interpolate(g, u, v, [this](int i, int j, int t) { return voxel(i, j, t); });
+    return ops::sample_value(f_, interpolate(g, u, v, [this](int i, int j, int t) { return voxel(i, j, t); }));
   }
 
   // Physical gradient at ray (u, v), given the samples of its four neighbours.
@@ -104,7 +104,7 @@ class Sampler {
       gj = interpolate(g, u, v, [this](int i, int j, int t) { return diff_j(i, j, t); });
     }
     const float gk = interpolate(g, u, v, [this](int i, int j, int t) { return diff_k(i, j, t); });
-    return arith::physical_gradient(gi, gj, gk, f_.inv_spacing);
+    return ops::gradient_value(f_, gi, gj, gk);
   }
 
   // Classified sample (associated colour).

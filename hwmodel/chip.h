@@ -37,6 +37,10 @@ struct ChipResult {
 // `progress`, if given, is called about every million cycles with the
 // fraction of sample planes read so far. `observer`, if given, sees every
 // cycle (traces, hwmodel/chip_probes.h); it changes no cycle and no bit.
+// The config's number formats are the frame's, and hold this volume's samples
+// and gradients (ConfigError naming the key otherwise). simulate() calls it.
+void check_formats(const HwConfig& config, const FrameSetup& frame, const Volume& volume);
+
 ChipResult simulate(const HwConfig& config, const FrameSetup& frame, const Volume& volume,
                     const std::function<void(double)>& progress = {}, ChipObserver* observer = nullptr);
 

@@ -82,7 +82,30 @@ Key boolean(std::string name, bool& field) {
           [&field] { return std::string(field ? "true" : "false"); }};
 }
 
-std::vector<Key> keys_of(HwConfig& c) {
+// A format's three keys: "formats.<q>.format", ".rounding", ".saturate".
+void format_keys(const std::string& quantity, arith::NumberFormat& q, std::vector<Key>& out) {
+  const std::string base = "formats." + quantity;
+  out.push_back({base + ".format",
+                 [&q, key = base + ".format"](const toml::node& n, const std::string& where) {
+                   const std::string want = "binary32, uq<I>.<F>, sq<I>.<F> or unorm<B> (at most 24 bits)";
+                   if (!n.is_string()) throw ConfigError(key, where + "expected a string: " + want);
+                   const std::string name = *n.value<std::string>();
+                   if (!arith::parse_number_format(name, q))
+                     throw ConfigError(key, where + "'" + quote_input(name) + "' is not " + want);
+                 },
+                 [&q] { return toml_string(arith::format_name(q)); }});
+  out.push_back({base + ".rounding",
+                 [&q, key = base + ".rounding"](const toml::node& n, const std::string& where) {
+                   const auto v = n.value<std::string>();
+                   if (!n.is_string() || (*v != "nearest-even" && *v != "truncate"))
+                     throw ConfigError(key, where + "expected \"nearest-even\" or \"truncate\"");
+                   q.rounding = *v == "truncate" ? arith::Rounding::Truncate : arith::Rounding::NearestEven;
+                 },
+                 [&q] { return toml_string(q.rounding == arith::Rounding::Truncate ? "truncate" : "nearest-even"); }});
+  out.push_back(boolean(base + ".saturate", q.saturate));
+}
+
+std::vector<Key> memory_and_chip_keys(HwConfig& c) {
   SdramConfig& m = c.memory;
   return {
       {"architecture",
@@ -146,6 +169,13 @@ std::vector<Key> keys_of(HwConfig& c) {
   };
 }
 
+// Every key of a config, in the order hw_config_to_toml writes them.
+std::vector<Key> keys_of(HwConfig& c) {
+  std::vector<Key> keys = memory_and_chip_keys(c);
+  arith::for_each_format(c.formats, [&](const char* name, arith::NumberFormat& q) { format_keys(name, q, keys); });
+  return keys;
+}
+
 toml::table parse_text(const std::string& text, const std::string& origin) {
   try {
     return parse_toml_text(text, origin);
@@ -184,7 +214,31 @@ void leaves(const toml::table& t, const std::string& prefix, std::vector<std::pa
 
 }  // namespace
 
+namespace {
+
+// What each quantity's format must hold whatever the frame: weights their
+// fraction, gradients a sign, colours, opacities and pixels 1.0.
+void check_format_ranges(const arith::Formats& formats) {
+  arith::for_each_format(formats, [](const std::string& name, const arith::NumberFormat& q) {
+    const std::string key = "formats." + name + ".format", text = arith::format_name(q);
+    if (q.binary32()) return;
+    if (name == "weight") {
+      if (q.kind == arith::NumberFormat::Kind::Fixed && q.frac_bits < 1)
+        throw ConfigError(key, text + " has no fraction bits: every interpolation weight would be 0");
+    } else if (name == "gradient") {
+      if (!(q.kind == arith::NumberFormat::Kind::Fixed && q.is_signed))
+        throw ConfigError(key, text + " cannot hold negative gradient components: use a signed sq<I>.<F>");
+    } else if (name != "sample" && q.max_value() < 1.0) {
+      throw ConfigError(key, text + " cannot hold 1.0 (at most " + number_text(q.max_value()) +
+                                 "): colours, opacities and pixels reach it; use uq1.<F> or unorm<B>");
+    }
+  });
+}
+
+}  // namespace
+
 void HwConfig::validate() const {
+  check_format_ranges(formats);
   if (!find_machine(architecture))
     throw ConfigError("architecture", "'" + quote_input(architecture) + "' is not a machine: " + machine_list());
   if (pipelines < 1 || pipelines > kMaxLanes || (pipelines & (pipelines - 1)) != 0)
@@ -291,14 +345,15 @@ HwConfig load_hw_config(const std::string& preset_or_file, const std::vector<std
 std::string hw_config_to_toml(const HwConfig& config) {
   HwConfig c = config;
   std::string out = "# vpsim hardware configuration, resolved: every key with the value used\n";
-  bool in_memory = false;
+  std::string table;  // the keys' table: all before the last dot ("formats.sample")
   for (const Key& k : keys_of(c)) {
-    const bool mem = k.name.rfind("memory.", 0) == 0;
-    if (mem && !in_memory) {
-      out += "\n[memory]\n";
-      in_memory = true;
+    const size_t dot = k.name.rfind('.');
+    const std::string t = dot == std::string::npos ? "" : k.name.substr(0, dot);
+    if (t != table) {
+      out += "\n[" + t + "]\n";
+      table = t;
     }
-    out += (mem ? k.name.substr(7) : k.name) + " = " + k.print() + "\n";
+    out += k.name.substr(dot == std::string::npos ? 0 : dot + 1) + " = " + k.print() + "\n";
   }
   return out;
 }

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <string>
 
+#include "golden/arith/number_format.h"
 #include "hwmodel/voxel_memory/sdram_config.h"
 
 namespace vpsim::hw {
@@ -24,6 +25,7 @@ struct HwConfig {
   uint64_t watchdog_cycles = 200000;  // cycles without progress before the run stops
   double stall_rate = 0;              // seeded random stalls at FIFOs and memory responses
   uint64_t seed = 1;
+  arith::Formats formats;             // the datapath's number formats; binary32 by default
 
   double clock_mhz() const { return memory.pipeline_clock_mhz; }
   void validate() const;  // ConfigError naming the key

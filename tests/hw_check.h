@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <random>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -41,7 +42,7 @@ struct Case {
 inline hw::ChipResult check(const Case& c) {
   const Volume vol = load_volume(c.volume);
   const Scene scene = default_scene(c.scene);
-  const FrameSetup frame = make_frame(scene, vol);
+  const FrameSetup frame = make_frame(scene, vol, c.hw.formats);
   const GoldenResult golden = render_golden(frame, vol, 1);
   hw::ChipResult r = hw::simulate(c.hw, frame, vol);
   EXPECT_EQ(diff(r.base_plane, golden.base_plane), "bit-exact") << c.volume;
@@ -65,6 +66,14 @@ inline const std::vector<std::vector<std::string>> kModeOptions = {
     {"classification.gradient_modulation.mode=\"step\"", "classification.gradient_modulation.threshold=0.3",
      "classification.gradient_modulation.diffuse=true"},
 };
+
+// A view along a random direction (a scene override).
+inline std::string random_direction(std::mt19937& rng) {
+  std::uniform_real_distribution<double> uni(-1, 1);
+  std::ostringstream d;
+  d << "view.direction=[" << uni(rng) << "," << uni(rng) << "," << uni(rng) << "]";
+  return d.str();
+}
 
 inline hw::HwConfig ideal(int pipelines = 4) {
   hw::HwConfig h;

@@ -48,12 +48,6 @@ TEST(HwModel, ObliqueViewsAllPipelineCounts) {
 namespace vpsim {
 namespace {
 
-std::string random_direction(std::mt19937& rng) {
-  std::uniform_real_distribution<double> uni(-1, 1);
-  std::ostringstream d;
-  d << "view.direction=[" << uni(rng) << "," << uni(rng) << "," << uni(rng) << "]";
-  return d.str();
-}
 
 TEST(HwModel, SixPrincipalDirectionsWithSdram) {
   for (int axis = 0; axis < 3; ++axis)

@@ -439,7 +439,7 @@ int run_fps(const FpsArgs& args, const std::string& command) {
       auto it = volumes.find(key.str());
       if (it == volumes.end()) it = volumes.emplace(key.str(), load_scene_volume(j.scene)).first;
       job_volume.push_back(&it->second);
-      frames.push_back(make_frame(j.scene, it->second));
+      frames.push_back(make_frame(j.scene, it->second, j.config.formats));
     } catch (const InputError& err) {
       fail_input(set.path + ": entry \"" + j.entry.name + "\": " + err.what());
     }

@@ -191,7 +191,7 @@ int run_sim(const RunArgs& args, const std::string& command) {
   // Traces stream into --out while the run goes on; it is held from here.
   OutputDir out_dir(sa.out, std::cerr);
   const Volume volume = load_scene_volume(scene);
-  const FrameSetup frame = make_frame(scene, volume);
+  const FrameSetup frame = make_frame(scene, volume, config.formats);
   std::optional<TraceSet> traces;
   if (tracing) traces.emplace(topt, std::cerr);
 

@@ -38,6 +38,17 @@ inline float visibility(const FrameSetup& f, int64_t pi, int64_t pj, int64_t pk)
 
 inline bool needs_gradient(const FrameSetup& f) { return f.shading || f.gm_mode != GmMode::Off; }
 
+// The interpolated sample as the datapath holds it (the sample format).
+inline float sample_value(const FrameSetup& f, float interpolated) { return f.formats.sample.quantize(interpolated); }
+
+// The physical gradient from its three differences, each component in the gradient format.
+inline Vec3f gradient_value(const FrameSetup& f, float gi, float gj, float gk) {
+  const Vec3f g = arith::physical_gradient(gi, gj, gk, f.inv_spacing);
+  const arith::NumberFormat& q = f.formats.gradient;
+  if (q.binary32()) return g;
+  return {q.quantize(g.x), q.quantize(g.y), q.quantize(g.z)};
+}
+
 inline Rgba classify_post(const FrameSetup& f, float value) {
   return arith::table_lookup(f.table.data(), int(f.table.size()), value, f.table_scale);
 }
@@ -122,6 +133,8 @@ inline void accumulate_value(const FrameSetup& f, RayState& r, float s) {
 // a loop over samples keeps it in registers instead of reloading the frame's.
 struct Blend {
   bool back_to_front = false;
+  bool quantized = false;  // the accumulators are fixed point: rounded after every step
+  arith::NumberFormat rgb, alpha;
   // Early termination's opacity; NaN when off (no opacity compares >= NaN),
   // so the per-sample test is one compare.
   float termination = std::numeric_limits<float>::quiet_NaN();
@@ -130,26 +143,36 @@ inline Blend blend_of(const FrameSetup& f) {
   Blend b;
   b.back_to_front = f.mode == CompositeMode::BackToFront;
   if (f.early_termination > 0.0f) b.termination = f.early_termination;
+  b.rgb = f.formats.accumulator_rgb;
+  b.alpha = f.formats.accumulator_alpha;
+  b.quantized = !b.rgb.binary32() || !b.alpha.binary32();
   return b;
 }
 
 // A shaded sample (before its clip weight) into the ray's colour.
 inline void composite(const Blend& b, RayState& r, Rgba c, float weight) {
   if (weight != 1.0f) c = arith::scale_rgba(c, weight);
-  if (b.back_to_front) {
+  if (b.back_to_front)
     arith::composite_back_to_front(r.acc, c);
-  } else {
+  else
     arith::composite_front_to_back(r.acc, c);
-    if (r.acc.a >= b.termination) r.done = true;
-  }
+  if (b.quantized) [[unlikely]]
+    r.acc = {b.rgb.quantize(r.acc.r), b.rgb.quantize(r.acc.g), b.rgb.quantize(r.acc.b), b.alpha.quantize(r.acc.a)};
+  if (!b.back_to_front && r.acc.a >= b.termination) r.done = true;
 }
 
-// The base-plane pixel of a finished ray.
+// The base-plane pixel of a finished ray, in the pixel format.
 inline Rgba finish_ray(const FrameSetup& f, const RayState& r) {
-  if (alpha_mode(f.mode)) return r.acc;
-  if (!r.any) return {};
-  const float m = (f.mode == CompositeMode::Lmip && r.above ? r.local : r.extreme) * f.value_to_unit;
-  return {m, m, m, 1.0f};
+  Rgba p;
+  if (alpha_mode(f.mode)) {
+    p = r.acc;
+  } else if (r.any) {
+    const float m = (f.mode == CompositeMode::Lmip && r.above ? r.local : r.extreme) * f.value_to_unit;
+    p = {m, m, m, 1.0f};
+  }
+  const arith::NumberFormat& q = f.formats.pixel;
+  if (q.binary32()) return p;
+  return {q.quantize(p.r), q.quantize(p.g), q.quantize(p.b), q.quantize(p.a)};
 }
 
 }  // namespace vpsim::ops

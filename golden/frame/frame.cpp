@@ -125,6 +125,14 @@ void set_geometry(FrameSetup& f, const Scene& scene, const Volume& vol, const Vi
   f.sample_spacing_mm = std::sqrt(step_i * step_i + step_j * step_j + step_k * step_k);
 }
 
+// A table's entries stored in the datapath's table formats.
+void quantize_entries(std::vector<arith::Rgba>& table, const arith::Formats& fm) {
+  if (fm.table_rgb.binary32() && fm.table_alpha.binary32()) return;
+  for (arith::Rgba& e : table)
+    e = {fm.table_rgb.quantize(e.r), fm.table_rgb.quantize(e.g), fm.table_rgb.quantize(e.b),
+         fm.table_alpha.quantize(e.a)};
+}
+
 void set_classification(FrameSetup& f, const Scene& scene, const Volume& vol) {
   const auto& c = scene.classification;
   const double min_spacing = std::min({vol.spacing[0], vol.spacing[1], vol.spacing[2]});
@@ -137,6 +145,7 @@ void set_classification(FrameSetup& f, const Scene& scene, const Volume& vol) {
   const float vmax = float(vol.max_value());
   f.order = c.order;
   f.table = build_classification_table(classification_rgba(c), exponent);
+  quantize_entries(f.table, f.formats);
   f.table_scale = float(c.table_size - 1) / vmax;
   if (c.order == ClassifyOrder::Preintegrated) {
     if (!c.table_file.empty())
@@ -145,6 +154,7 @@ void set_classification(FrameSetup& f, const Scene& scene, const Volume& vol) {
       fail_input("classification.order = \"preintegrated\" requires compositing.mode = \"front-to-back\"");
     f.preint_size = c.preintegration_size;
     f.preint_table = build_preintegration_table(c.points, f.preint_size, exponent);
+    quantize_entries(f.preint_table, f.formats);
     f.preint_scale = float(f.preint_size - 1) / vmax;
   }
   const auto& gm = c.gradient_modulation;
@@ -302,10 +312,12 @@ PlaneGeometry plane_geometry(const FrameSetup& f, int p) {
   const bool nearest = f.interpolation == Interpolation::Nearest;
   g.plane = p;
   g.t = f.slice_of(p);
-  g.wk = arith::weight_of(f.frac_k(p));
+  g.wk = f.formats.weight.quantize(arith::weight_of(f.frac_k(p)));
   g.pos_k = f.pos_k(p);
   axis_geometry(f.offset(0, p), f.pdims[0], nearest, g.shift_i, g.frac_i, g.wi, g.u_lo, g.u_hi);
   axis_geometry(f.offset(1, p), f.pdims[1], nearest, g.shift_j, g.frac_j, g.wj, g.v_lo, g.v_hi);
+  g.wi = f.formats.weight.quantize(g.wi);
+  g.wj = f.formats.weight.quantize(g.wj);
   return g;
 }
 
@@ -365,10 +377,11 @@ Volume load_scene_volume(const Scene& scene) {
   return load_volume(scene.volume.source, options);
 }
 
-FrameSetup make_frame(const Scene& scene, const Volume& volume) {
+FrameSetup make_frame(const Scene& scene, const Volume& volume, const arith::Formats& formats) {
   VPSIM_CHECK(volume.dims[0] > 0 && volume.dims[1] > 0 && volume.dims[2] > 0);
   VPSIM_CHECK_EQ(volume.voxels.size(), volume.voxel_count());
   FrameSetup f;
+  f.formats = formats;
   const ViewBasis basis = view_basis(scene.view);
   set_geometry(f, scene, volume, basis);
   set_classification(f, scene, volume);

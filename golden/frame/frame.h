@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "golden/arith/arith.h"
+#include "golden/arith/number_format.h"
 #include "golden/scene/scene.h"
 #include "golden/volumes/volume.h"
 
@@ -57,6 +58,10 @@ struct FrameSetup {
   int64_t voxel_index(int i, int j, int t) const {
     return vox_base + int64_t(i) * vox_stride[0] + int64_t(j) * vox_stride[1] + int64_t(t) * vox_stride[2];
   }
+
+  // --- number formats of the datapath (golden/arith/number_format.h): the
+  // hardware config's, loaded with the rest; binary32 everywhere by default ---
+  arith::Formats formats;
 
   // --- classification ---
   ClassifyOrder order = ClassifyOrder::Post;
@@ -123,7 +128,10 @@ Volume load_scene_volume(const Scene& scene);
 
 // The driver: derives the frame set-up from a validated scene and a volume.
 // Throws InputError for combinations the renderer does not support.
-FrameSetup make_frame(const Scene& scene, const Volume& volume);
+// `formats`: the datapath's number formats (the tables are stored in them);
+// ConfigError-free: a format too narrow for the volume is the hardware
+// config's error (hw::check_formats), not the frame's.
+FrameSetup make_frame(const Scene& scene, const Volume& volume, const arith::Formats& formats = {});
 
 // The view basis in object physical space (shared with the image-order
 // reference so that both project onto the same image): unit vectors.

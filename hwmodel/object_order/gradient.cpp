@@ -54,7 +54,7 @@ inline void Gradient<P, C>::finish(float left, float right, GradientGroup<P, C>&
     const float r = q + 1 < P ? c.value[size_t(q + 1)] : right;
     const float gi = arith::central_difference(l, r);
     const float gj = arith::central_difference(held_.below.value[size_t(q)], held_.above.value[size_t(q)]);
-    o.gradient[size_t(q)] = arith::physical_gradient(gi, gj, c.grad_k[size_t(q)], frame_.inv_spacing);
+    o.gradient[size_t(q)] = ops::gradient_value(frame_, gi, gj, c.grad_k[size_t(q)]);
   }
 }
 

@@ -227,6 +227,8 @@ inline void InterpolateJK<P, C>::sample(const ColumnGroup<P, C>& lo, const Colum
   decltype(lo.q) b;  // lerped in j
   for (size_t k = 0; k < b.size(); ++k) b[k] = arith::lerp_lanes(lo.q[k], hi.q[k], g.wj);
   s.value = arith::between_slices(b[kValue0], b[kValue1], g.wk);
+  if (!frame_.formats.sample.binary32()) [[unlikely]]
+    for (float& x : s.value) x = ops::sample_value(frame_, x);
   s.grad_k = arith::between_slices(b[kDiffK0], b[kDiffK1], g.wk);
   if constexpr (C)
     for (int q = 0; q < P; ++q) {

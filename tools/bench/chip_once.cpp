@@ -7,7 +7,7 @@
 // With PRESET "golden" it renders the same frame with the golden raycaster on
 // one thread instead, so both sides of sim/golden can be counted the same way
 // (callgrind: --toggle-collect='vpsim::render_golden*').
-// Run: build/tools/chip_once [PRESET|golden [VOLUME [key=value ...]]]
+// Run: build/tools/chip_once [PRESET|golden [VOLUME [key=value ...]]] (golden: in the vp500 formats with these keys)
 //   valgrind --tool=cachegrind --cache-sim=no build/tools/chip_once vp500 'builtin:shepp-logan?n=64&bits=12'
 #include <chrono>
 #include <cstdint>
@@ -32,7 +32,9 @@ int main(int argc, char** argv) {
     const std::string spec = argc > 2 ? argv[2] : "builtin:shepp-logan?n=128&bits=12";
     std::vector<std::string> overrides(argv + std::min(argc, 3), argv + argc);
     const Volume volume = load_volume(spec);
-    const FrameSetup frame = make_frame(default_scene(), volume);
+    // The golden renders in the formats of the vp500 preset with the same overrides.
+    const hw::HwConfig config = hw::load_hw_config(preset == "golden" ? "vp500" : preset, overrides);
+    const FrameSetup frame = make_frame(default_scene(), volume, config.formats);
     const auto hash_of = [](const auto& pixels) {
       uint64_t hash = 1469598103934665603ull;  // FNV-1a over the pixels' bytes
       const auto* bytes = reinterpret_cast<const unsigned char*>(pixels.data());
@@ -40,7 +42,6 @@ int main(int argc, char** argv) {
       return (unsigned long long)hash;
     };
     if (preset == "golden") {
-      if (!overrides.empty()) throw std::runtime_error("golden takes no hardware key=value (got " + overrides[0] + ")");
       const auto start = std::chrono::steady_clock::now();
       const GoldenResult g = render_golden(frame, volume, 1);
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -48,7 +49,6 @@ int main(int argc, char** argv) {
                   (unsigned long long)g.stats.samples, s, hash_of(g.base_plane.pixels));
       return 0;
     }
-    const hw::HwConfig config = hw::load_hw_config(preset, overrides);
     const hw::ChipResult r = hw::simulate(config, frame, volume);
     std::printf("cycles %llu  samples %llu  simulated in %.3f s  base plane %016llx\n",
                 (unsigned long long)r.cycles, (unsigned long long)r.samples, r.wall_s, hash_of(r.base_plane.pixels));
