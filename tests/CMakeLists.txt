@@ -54,6 +54,8 @@ vpsim_test(trace_names_test)
 target_link_libraries(trace_names_test PRIVATE vpsim_hwmodel vpsim_traces vpsim_images nlohmann_json::nlohmann_json)
 vpsim_test(outputs_test)
 add_dependencies(outputs_test vpsim)
+vpsim_test(sweep_test)
+target_link_libraries(sweep_test PRIVATE vpsim_sweep)
 
 # A second parser of the timeline, independent of traces_test's: written from
 # the Trace Event Format specification, Python stdlib only (Debian 12 packages

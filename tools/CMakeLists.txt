@@ -4,8 +4,13 @@ add_library(vpsim_fps_set STATIC fps_set.cpp)
 target_include_directories(vpsim_fps_set PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vpsim_fps_set PUBLIC vpsim_volumes vpsim_scene PRIVATE vpsim_hwmodel)
 
+# `vpsim sweep` (docs/design-space.md): the sweep file, its points, the workers, the table.
+add_library(vpsim_sweep STATIC sweep/sweep_file.cpp)
+target_include_directories(vpsim_sweep PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vpsim_sweep PUBLIC vpsim_scene vpsim_hwmodel PRIVATE vpsim_volumes)
+
 add_executable(vpsim vpsim.cpp fps.cpp)
-target_link_libraries(vpsim PRIVATE vpsim_golden vpsim_hwmodel vpsim_traces vpsim_images vpsim_fps_set CLI11::CLI11)
+target_link_libraries(vpsim PRIVATE vpsim_golden vpsim_hwmodel vpsim_traces vpsim_images vpsim_fps_set vpsim_sweep CLI11::CLI11)
 
 add_executable(golden_bench bench/golden_bench.cpp)
 target_link_libraries(golden_bench PRIVATE vpsim_golden benchmark::benchmark)
