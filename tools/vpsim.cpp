@@ -1,5 +1,6 @@
-// vpsim: the command line. With tools/fps.cpp (`vpsim fps`), the only files that
-// include CLI11 (slow to compile).
+// vpsim: the command line. With tools/fps.cpp (`vpsim fps`) and
+// tools/sweep/sweep_command.cpp (`vpsim sweep`), the only files that include
+// CLI11 (slow to compile).
 //
 // Exit codes: 0 ok; 1 internal error; 2 bad input or usage (a failed write
 // too: full disk, file-size limit); 3 `compare` found a difference; 128 +
@@ -38,6 +39,7 @@
 #include "traces/summaries/run_summary.h"
 #include "traces/summaries/summary.h"
 #include "tools/fps.h"
+#include "tools/sweep/sweep_command.h"
 #include "traces/trace_set.h"
 
 namespace {
@@ -421,6 +423,7 @@ int run(int argc, char** argv) {
                       "exits 2 if an image cannot be read or the sizes differ.");
 
   const FpsCommand fps = add_fps_command(app);  // tools/fps.cpp
+  const SweepCommand sweep = add_sweep_command(app);  // tools/sweep/sweep_command.cpp
 
   try {
     app.parse(argc, argv);
@@ -435,6 +438,7 @@ int run(int argc, char** argv) {
   if (*info_cmd) return run_info(info_volume);
   if (*compare_cmd) return run_compare(compare_a, compare_b);
   if (*fps.app) return fps.run(command_line(argc, argv));
+  if (*sweep.app) return sweep.run(command_line(argc, argv));
   throw InternalError("no command ran");
 }
 
