@@ -56,6 +56,9 @@ vpsim_test(outputs_test)
 add_dependencies(outputs_test vpsim)
 vpsim_test(sweep_test)
 target_link_libraries(sweep_test PRIVATE vpsim_sweep)
+vpsim_test(sweep_command_test)
+target_link_libraries(sweep_command_test PRIVATE nlohmann_json::nlohmann_json)
+add_dependencies(sweep_command_test vpsim)
 
 # A second parser of the timeline, independent of traces_test's: written from
 # the Trace Event Format specification, Python stdlib only (Debian 12 packages

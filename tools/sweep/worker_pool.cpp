@@ -15,6 +15,7 @@
 #include <optional>
 
 #include "golden/input/errors.h"
+#include "traces/files/atomic_file.h"
 
 namespace vpsim::sweep {
 namespace {
@@ -129,7 +130,9 @@ class Pool {
     // The cleanup handlers of the command again (saved by the caller), and
     // none of the parent's ends of any pipe: a worker that dies must close
     // its pipe for the parent to see it.
+    // The handlers again, now for this process: they exit on its own thread.
     for (size_t i = 0; i < kStopSignals.size(); ++i) ::sigaction(kStopSignals[i], &saved_[i], nullptr);
+    install_cleanup_signal_handlers();
     ::close(other_a);
     ::close(other_b);
     ::close(signal_read_);
