@@ -59,6 +59,15 @@ target_link_libraries(sweep_test PRIVATE vpsim_sweep)
 vpsim_test(sweep_command_test)
 target_link_libraries(sweep_command_test PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(sweep_command_test vpsim)
+# vpsim sweep beyond one machine: 3 shards through GNU parallel (Debian's
+# parallel, tools/setup) and --list | parallel, merged into the unsharded table.
+add_test(NAME sweep_parallel_shards
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/sweep/parallel_shards.py --vpsim $<TARGET_FILE:vpsim>
+                 ${CMAKE_CURRENT_SOURCE_DIR}/sweep/shards.toml)
+# docs/sweeps/smoke.toml runs, every point with a result and none failed.
+add_test(NAME sweep_smoke
+         COMMAND sh -c "rm -rf \"$0\" && \"$1\" sweep \"$2\" --out \"$0\" && test $(wc -l < \"$0/results.csv\") -eq 9 && ! grep -q ',failed,' \"$0/results.csv\""
+                 ${CMAKE_CURRENT_BINARY_DIR}/sweep_smoke $<TARGET_FILE:vpsim> ${PROJECT_SOURCE_DIR}/docs/sweeps/smoke.toml)
 
 # A second parser of the timeline, independent of traces_test's: written from
 # the Trace Event Format specification, Python stdlib only (Debian 12 packages

@@ -138,6 +138,7 @@ json run_point(const Resolved& p, VolumeCache& volumes) {
     json out = point_result(p, "ok", "", 0);
     out["stats"] = stats_object(r);
     out["metrics"] = metrics_of(p, volume, frame, r, out["stats"]);
+    out["simulate_s"] = r.wall_s;  // of wall_s, the simulation's own; the rest is the point's overhead
     out["wall_s"] = seconds_since(t0);
     return out;
   } catch (const InputError& e) {  // hw::ConfigError too: the model cannot run this point
