@@ -244,9 +244,10 @@ int run_sweep(const SweepArgs& a) {
   }
 
   write_table(a.out, plan, chosen, results);
+  const size_t workers = std::min<size_t>(size_t(jobs), std::max<size_t>(1, to_run.size()));
   std::cout << "sweep: " << chosen.size() << " points (" << progress.ran() << " run, " << skipped << " done before; "
             << progress.refused() << " refused, " << progress.failed() << " failed) in " << secs(progress.elapsed())
-            << " on " << std::min<size_t>(size_t(jobs), std::max<size_t>(1, to_run.size())) << " workers -> " << a.out
+            << " on " << workers << (workers == 1 ? " worker" : " workers") << " -> " << a.out
             << "/results.csv\n";
   return 0;
 }
