@@ -296,19 +296,23 @@ int run_merge(const SweepArgs& a) {
   return 0;
 }
 
+const char* const kFooter =
+    "Exit 0 when every point has a result (refused and failed points are results too); 130/143 when stopped by "
+    "SIGINT/SIGTERM (finished points are kept). Bad input: exit 2, nothing written.";
+
 }  // namespace
 
 SweepCommand add_sweep_command(CLI::App& app) {
   auto args = std::make_shared<SweepArgs>();
   CLI::App* cmd = app.add_subcommand("sweep", "Run the points of a sweep file (docs/design-space.md) into one table");
   cmd->add_option("FILE", args->file, "Sweep file (TOML)")->type_name("FILE");
+  cmd->add_option("--jobs", args->jobs, "Worker processes; 0 = one per core (default)")
+      ->type_name("N")
+      ->check(CLI::Range(0, 1024));
   cmd->add_option("--out", args->out,
                   "Output directory: sweep.json, points/ID.json (one per point; kept, so a second run resumes), "
                   "results.csv, results.jsonl")
       ->type_name("DIR");
-  cmd->add_option("--jobs", args->jobs, "Worker processes; 0 = one per core (default)")
-      ->type_name("N")
-      ->check(CLI::Range(0, 1024));
   cmd->add_option("--shard", args->shard, "Only the K-th of N disjoint subsets of the points (index mod N = K - 1)")
       ->type_name("K/N");
   cmd->add_option("--only", args->only, "Only the point of this id (repeatable)")
@@ -321,8 +325,7 @@ SweepCommand add_sweep_command(CLI::App& app) {
   merge->add_option("--out", args->out, "Output directory: the merged sweep (as if run at once)")
       ->type_name("DIR")
       ->required();
-  cmd->footer("Exit 0 when every point has a result (refused and failed points are results too); 130/143 when "
-              "stopped by SIGINT/SIGTERM (finished points are kept). Bad input: exit 2, nothing written.");
+  cmd->footer(kFooter);
   return {cmd, [args, merge](const std::string&) {
             if (*merge) return run_merge(*args);
             if (args->file.empty()) fail_input("sweep: FILE is required (or: vpsim sweep merge DIR... --out DIR)");

@@ -13,6 +13,7 @@
 #include <cstring>
 #include <iostream>
 #include <optional>
+#include <type_traits>
 
 #include "golden/input/errors.h"
 #include "traces/files/atomic_file.h"
@@ -39,10 +40,13 @@ struct Message {
   char status;
 };
 
-bool read_full(int fd, void* buf, size_t n) {
-  char* p = static_cast<char*>(buf);
+// All `n` bytes through read(2) or write(2), across EINTR and short counts;
+// false at end of file or on an error (the other end has gone).
+template <class Buf, class Op>
+bool transfer(int fd, Buf* buf, size_t n, Op op) {
+  auto* p = reinterpret_cast<std::conditional_t<std::is_const_v<Buf>, const char, char>*>(buf);
   while (n > 0) {
-    const ssize_t r = ::read(fd, p, n);
+    const ssize_t r = op(fd, p, n);
     if (r < 0 && errno == EINTR) continue;
     if (r <= 0) return false;
     p += r;
@@ -50,18 +54,8 @@ bool read_full(int fd, void* buf, size_t n) {
   }
   return true;
 }
-
-bool write_full(int fd, const void* buf, size_t n) {
-  const char* p = static_cast<const char*>(buf);
-  while (n > 0) {
-    const ssize_t r = ::write(fd, p, n);
-    if (r < 0 && errno == EINTR) continue;
-    if (r <= 0) return false;
-    p += r;
-    n -= size_t(r);
-  }
-  return true;
-}
+bool read_full(int fd, void* buf, size_t n) { return transfer(fd, buf, n, ::read); }
+bool write_full(int fd, const void* buf, size_t n) { return transfer(fd, buf, n, ::write); }
 
 std::string how_it_ended(int status) {
   if (WIFSIGNALED(status))
@@ -132,6 +126,7 @@ class Pool {
     // its pipe for the parent to see it.
     // The handlers again, now for this process: they exit on its own thread.
     for (size_t i = 0; i < kStopSignals.size(); ++i) ::sigaction(kStopSignals[i], &saved_[i], nullptr);
+    ::sigaction(SIGPIPE, &saved_pipe_, nullptr);
     install_cleanup_signal_handlers();
     ::close(other_a);
     ::close(other_b);
@@ -153,11 +148,28 @@ class Pool {
 
  public:
   std::array<struct sigaction, kStopSignals.size()> saved_{};
+  struct sigaction saved_pipe_{};  // SIGPIPE is ignored by the parent while the pool runs
 
  private:
   const PoolTasks& calls_;
   int signal_read_;
 };
+
+// Done or stopped: closing a worker's pipe ends it; a stop ends it at once.
+// The handlers of before again.
+void end_pool(Pool& pool, std::vector<Worker>& workers, int stop, const int (&sp)[2]) {
+  for (Worker& w : workers)
+    if (w.pid > 0) {
+      if (stop) ::kill(w.pid, SIGTERM);
+      w.task.reset();
+      pool.reap(w);
+    }
+  for (size_t i = 0; i < kStopSignals.size(); ++i) ::sigaction(kStopSignals[i], &pool.saved_[i], nullptr);
+  ::sigaction(SIGPIPE, &pool.saved_pipe_, nullptr);
+  g_signal_pipe = -1;
+  ::close(sp[0]);
+  ::close(sp[1]);
+}
 
 }  // namespace
 
@@ -173,6 +185,12 @@ int run_pool(const std::vector<size_t>& tasks, int jobs, const PoolTasks& calls)
     sigemptyset(&sa.sa_mask);
     ::sigaction(kStopSignals[i], &sa, &pool.saved_[i]);
   }
+  // A task sent to a worker that has just died is an error of write(2), not
+  // the end of the command.
+  struct sigaction ignore{};
+  ignore.sa_handler = SIG_IGN;
+  sigemptyset(&ignore.sa_mask);
+  ::sigaction(SIGPIPE, &ignore, &pool.saved_pipe_);
 
   std::vector<Worker> workers(size_t(std::max(1, std::min<int>(jobs, int(tasks.size())))));
   size_t next = 0, busy = 0;
@@ -222,31 +240,10 @@ int run_pool(const std::vector<size_t>& tasks, int jobs, const PoolTasks& calls)
       }
     }
   } catch (...) {
-    stop = SIGTERM;
-    for (Worker& w : workers)
-      if (w.pid > 0) ::kill(w.pid, SIGTERM);
-    for (Worker& w : workers)
-      if (w.pid > 0) {
-        w.task.reset();
-        pool.reap(w);
-      }
-    for (size_t i = 0; i < kStopSignals.size(); ++i) ::sigaction(kStopSignals[i], &pool.saved_[i], nullptr);
-    g_signal_pipe = -1;
-    ::close(sp[0]);
-    ::close(sp[1]);
+    end_pool(pool, workers, SIGTERM, sp);
     throw;
   }
-  // Done or stopped: closing a worker's pipe ends it; a stop ends it at once.
-  for (Worker& w : workers)
-    if (w.pid > 0) {
-      if (stop) ::kill(w.pid, SIGTERM);
-      w.task.reset();
-      pool.reap(w);
-    }
-  for (size_t i = 0; i < kStopSignals.size(); ++i) ::sigaction(kStopSignals[i], &pool.saved_[i], nullptr);
-  g_signal_pipe = -1;
-  ::close(sp[0]);
-  ::close(sp[1]);
+  end_pool(pool, workers, stop, sp);
   return stop;
 }
 
