@@ -6,7 +6,12 @@
 #include <string>
 #include <vector>
 
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+
 #include "golden/input/errors.h"
+#include "tests/fuzz/harness_sweep.h"
 #include "tools/sweep/sweep_file.h"
 
 namespace {
@@ -184,6 +189,21 @@ TEST(SweepFile, BadInputIsOneLineNamingFileAndKey) {
 TEST(SweepFile, ShortHashIsFnv1a) {
   EXPECT_EQ(short_hash(""), "cbf29ce48422");  // FNV-1a 64 offset basis 0xcbf29ce484222325
   EXPECT_EQ(short_hash("a"), "af63dc4c8601");  // 0xaf63dc4c8601ec8c
+}
+
+// The seeds of the fuzz harness through its body (tests/fuzz/harness_sweep.h):
+// each accepted, and what an accepted sweep must hold, held.
+TEST(SweepFile, FuzzSeedsReplay) {
+  namespace fs = std::filesystem;
+  size_t n = 0;
+  for (const auto& e : fs::directory_iterator(fs::path(VPSIM_TESTS_DIR) / "fuzz" / "corpus" / "fuzz_sweep")) {
+    std::ifstream in(e.path(), std::ios::binary);
+    const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    EXPECT_NO_THROW(parse_sweep(text, "/fuzz/sweep.toml")) << e.path();
+    EXPECT_NO_THROW(vpsim::fuzz::sweep_file(reinterpret_cast<const uint8_t*>(text.data()), text.size())) << e.path();
+    ++n;
+  }
+  EXPECT_GE(n, 3u);
 }
 
 }  // namespace

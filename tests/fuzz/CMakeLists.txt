@@ -28,3 +28,6 @@ target_link_libraries(fuzz_hw_config PRIVATE vpsim_golden vpsim_hwmodel)
 # `vpsim fps` comparison-set files (harness_fps_set.h); toml++ instrumented.
 vpsim_fuzzer(fuzz_fps_set toml_impl.cpp)
 target_link_libraries(fuzz_fps_set PRIVATE vpsim_fps_set)
+# `vpsim sweep` files (harness_sweep.h); toml++ instrumented.
+vpsim_fuzzer(fuzz_sweep toml_impl.cpp)
+target_link_libraries(fuzz_sweep PRIVATE vpsim_sweep)

@@ -240,12 +240,29 @@ def seeds_fps_set():
         '[[published]]\nentry = "a"\ndims = [8, 8, 8]\nsamples_per_s = 1e6\ntag = "R/I"\nsource = "s"\n')
 
 
+# ---------------------------------------------------------------- sweep files
+
+
+def seeds_sweep():
+    shutil.copy(os.path.join(root, "docs", "sweeps", "smoke.toml"), os.path.join(corpus, "fuzz_sweep", "smoke.toml"))
+    shutil.copy(os.path.join(root, "tests", "sweep", "shards.toml"), os.path.join(corpus, "fuzz_sweep", "shards.toml"))
+    # Every key once: ranges up and down, a zipped group, a refused point.
+    put("fuzz_sweep", "ranges.toml",
+        'description = "d"\nhw = "vp500"\nvolume = "builtin:sphere?n=8"\n'
+        'scene_overrides = ["view.width=8"]\nhw_overrides = ["link_fifo_depth=8"]\n'
+        '[[axis]]\nhw = "pipelines"\nvalues = [2, 3]\n'
+        '[[axis]]\nscene = "view.azimuth"\nfrom = 90.0\nto = 0\nstep = -45\n'
+        '[[axis]]\n[[axis.zip]]\nhw = "memory.modules"\nfrom = 2\nto = 4\nstep = 2\n'
+        '[[axis.zip]]\nscene = "view.direction"\nvalues = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]\n')
+
+
 if __name__ == "__main__":
     if os.path.isdir(corpus):
         shutil.rmtree(corpus)
     os.makedirs(os.path.join(corpus, "fuzz_scene"))
     os.makedirs(os.path.join(corpus, "fuzz_hw_config"))
     os.makedirs(os.path.join(corpus, "fuzz_fps_set"))
+    os.makedirs(os.path.join(corpus, "fuzz_sweep"))
     seeds_nifti()
     seeds_nrrd()
     seeds_raw()
@@ -253,3 +270,4 @@ if __name__ == "__main__":
     seeds_scene()
     seeds_hw_config()
     seeds_fps_set()
+    seeds_sweep()
