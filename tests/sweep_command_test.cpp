@@ -221,6 +221,16 @@ TEST_F(SweepCommand, ShardsAndSinglePointsMergeIntoTheTableOfOneRun) {
   ASSERT_EQ(vpsim("sweep merge " + d + "/s1 --out " + d + "/part").code, 0);
   const auto st = column(slurp(dir_ / "part" / "results.csv"), "status");
   EXPECT_EQ(std::count(st.begin(), st.end(), "missing"), 8);
+  // A single point's folder holds its own point of the plan, not all of them.
+  const fs::path one = fs::directory_iterator(fs::path(d) / "one")->path();
+  EXPECT_EQ(nlohmann::json::parse(slurp(one / "sweep.json"))["points"].size(), 1u) << one;
+  // Folders of another sweep are not merged.
+  const std::string other = write("o.toml", "hw_overrides = [\"link_fifo_depth=8\"]\n" + std::string(kSweep));
+  ASSERT_EQ(vpsim("sweep " + other + " --shard 2/3 --out " + d + "/o2").code, 0);
+  const Result bad = vpsim("sweep merge " + d + "/s1 " + d + "/o2 --out " + d + "/bad");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("o2: holds another sweep than"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(dir_ / "bad"));
 }
 
 TEST_F(SweepCommand, BadInputExits2AndWritesNothing) {

@@ -2,6 +2,7 @@
 #include "tools/sweep/sweep_command.h"
 
 #include <CLI/CLI.hpp>
+#include <sched.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -169,7 +170,7 @@ int run_sweep(const SweepArgs& a) {
 
   OutputDir out_dir(a.out, std::cerr);
   make_points_dir(a.out);
-  const Plan plan = make_plan(sweep, points);
+  const Plan plan = make_plan(sweep, points, chosen);
   write_text_atomic((fs::path(a.out) / "sweep.json").string(), plan_json(plan));
   out_dir.keep();
 
@@ -210,7 +211,10 @@ int run_sweep(const SweepArgs& a) {
     record(i, r);
   }
 
-  const int jobs = a.jobs > 0 ? a.jobs : int(std::max(1l, sysconf(_SC_NPROCESSORS_ONLN)));
+  // Default: the cores this process may run on (a batch system's allocation).
+  cpu_set_t cpus;
+  const int allowed = sched_getaffinity(0, sizeof cpus, &cpus) == 0 ? CPU_COUNT(&cpus) : 0;
+  const int jobs = a.jobs > 0 ? a.jobs : std::max(1, allowed > 0 ? allowed : int(sysconf(_SC_NPROCESSORS_ONLN)));
   VolumeCache volumes;  // the workers' (each has its own after the fork)
   PoolTasks calls;
   calls.work = [&](size_t i) -> char {
@@ -253,25 +257,22 @@ int run_sweep(const SweepArgs& a) {
 }
 
 int run_merge(const SweepArgs& a) {
-  std::vector<Plan> plans;
+  // The folders' plans, joined: each covers some points of one sweep.
+  Plan plan;
   for (const std::string& d : a.merge_dirs) {
-    plans.push_back(read_plan(d));
-    const Plan &p = plans.back(), &first = plans.front();
-    const auto same = [&] {
-      if (p.columns != first.columns || p.points.size() != first.points.size()) return false;
-      for (size_t i = 0; i < p.points.size(); ++i)
-        if (p.points[i].id != first.points[i].id || p.points[i].values != first.points[i].values) return false;
-      return true;
-    };
-    if (!same())
+    Plan p = read_plan(d);
+    if (plan.hash.empty()) {
+      plan = std::move(p);
+      continue;
+    }
+    if (p.hash != plan.hash || p.columns != plan.columns || p.total != plan.total)
       fail_input(quote_input(d) + ": holds another sweep than " + quote_input(a.merge_dirs.front()) +
                  " (its points differ)");
+    plan.points.merge(p.points);
   }
-  const Plan& plan = plans.front();
   // A point's result from the first folder that finished it (a failed one only if none did).
   std::map<std::string, json> results;
-  std::map<std::string, std::string> texts;
-  for (const PlanPoint& p : plan.points) {
+  for (const auto& [i, p] : plan.points) {
     if (results.count(p.id)) continue;
     for (const std::string& d : a.merge_dirs) {
       auto r = read_point(d, p.id);
@@ -285,14 +286,14 @@ int run_merge(const SweepArgs& a) {
   make_points_dir(a.out);
   write_text_atomic((fs::path(a.out) / "sweep.json").string(), plan_json(plan));
   for (const auto& [id, r] : results) write_point(a.out, r);
-  std::vector<size_t> all(plan.points.size());
+  std::vector<size_t> all(plan.total);
   for (size_t i = 0; i < all.size(); ++i) all[i] = i;
   write_table(a.out, plan, all, results);
   out_dir.keep();
-  size_t missing = 0;
-  for (const PlanPoint& p : plan.points) missing += !results.count(p.id);
-  std::cout << "sweep merge: " << plan.points.size() << " points from " << a.merge_dirs.size() << " folders, "
-            << missing << " missing -> " << a.out << "/results.csv\n";
+  size_t missing = plan.total - plan.points.size();
+  for (const auto& [i, p] : plan.points) missing += !results.count(p.id);
+  std::cout << "sweep merge: " << plan.total << " points from " << a.merge_dirs.size() << " folders, " << missing
+            << " missing -> " << a.out << "/results.csv\n";
   return 0;
 }
 

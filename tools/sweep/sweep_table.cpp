@@ -47,15 +47,21 @@ const json& field(const json* r, const char* key) {
 
 }  // namespace
 
-Plan make_plan(const SweepFile& sweep, const std::vector<Resolved>& points) {
+Plan make_plan(const SweepFile& sweep, const std::vector<Resolved>& points, const std::vector<size_t>& covered) {
   Plan p;
   p.sweep = sweep.path;
   p.columns = sweep.columns;
+  p.total = points.size();
+  std::vector<PlanPoint> all;
+  std::string whole = json(p.columns).dump();
   for (const Resolved& r : points) {
     PlanPoint q{r.point.index, r.id, json::array()};
     for (const Value* v : r.point.values) q.values.push_back(value_json(*v));
-    p.points.push_back(std::move(q));
+    whole += "\n" + q.id + " " + q.values.dump();
+    all.push_back(std::move(q));
   }
+  p.hash = short_hash(whole);
+  for (size_t i : covered) p.points.emplace(i, all.at(i));
   return p;
 }
 
@@ -63,8 +69,10 @@ std::string plan_json(const Plan& plan) {
   json j;
   j["sweep"] = plan.sweep;
   j["columns"] = plan.columns;
+  j["total"] = plan.total;
+  j["hash"] = plan.hash;
   json pts = json::array();
-  for (const PlanPoint& p : plan.points) pts.push_back({{"index", p.index}, {"id", p.id}, {"values", p.values}});
+  for (const auto& [i, p] : plan.points) pts.push_back({{"index", p.index}, {"id", p.id}, {"values", p.values}});
   j["points"] = pts;
   return j.dump(1) + "\n";
 }
@@ -77,11 +85,13 @@ Plan read_plan(const std::string& dir) {
     const json j = json::parse(text);
     p.sweep = j.at("sweep").get<std::string>();
     p.columns = j.at("columns").get<std::vector<std::string>>();
+    p.total = j.at("total").get<size_t>();
+    p.hash = j.at("hash").get<std::string>();
     for (const json& q : j.at("points")) {
       PlanPoint x{q.at("index").get<size_t>(), q.at("id").get<std::string>(), q.at("values")};
-      if (!x.values.is_array() || x.values.size() != p.columns.size() || x.index != p.points.size())
-        fail_input(quote_input(path) + ": point " + std::to_string(p.points.size()) + " does not match the columns");
-      p.points.push_back(std::move(x));
+      if (!x.values.is_array() || x.values.size() != p.columns.size() || x.index >= p.total ||
+          !p.points.emplace(x.index, x).second)
+        fail_input(quote_input(path) + ": point " + std::to_string(x.index) + " does not match the plan");
     }
   } catch (const json::exception& e) {
     fail_input(quote_input(path) + ": not a sweep plan written by vpsim sweep: " + e.what());
@@ -116,10 +126,12 @@ Table make_table(const Plan& plan, const std::vector<size_t>& indices,
   for (size_t i = 0; i < head.size(); ++i) t.csv.append(i ? "," : "").append(csv_cell(head[i]));
   t.csv += "\n";
   for (size_t index : indices) {
-    const PlanPoint& p = plan.points.at(index);
-    const json* r = result(p.id);
+    const auto it = plan.points.find(index);
+    const PlanPoint p = it != plan.points.end() ? it->second
+                                                : PlanPoint{index, "", json::array()};
+    const json* r = p.id.empty() ? nullptr : result(p.id);
     std::vector<json> cells = {p.id, p.index};
-    for (const json& v : p.values) cells.push_back(v);
+    for (size_t c = 0; c < plan.columns.size(); ++c) cells.push_back(c < p.values.size() ? p.values[c] : json());
     const json* measured = r && r->contains("metrics") ? &r->at("metrics") : nullptr;
     for (const Metric& m : metrics()) cells.push_back(field(measured, m.name));
     cells.push_back(field(r, "check"));

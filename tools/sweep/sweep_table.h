@@ -1,11 +1,13 @@
-// The plan of a sweep (DIR/sweep.json: every point's index, id and swept
-// values) and its table (DIR/results.csv, DIR/results.jsonl): one row per
+// The plan of a sweep (DIR/sweep.json: the points a run in DIR covers, each
+// with its index, id and swept values, and a hash of the whole sweep's) and
+// its table (DIR/results.csv, DIR/results.jsonl): one row per
 // point, the same from one run, from shards merged, or from single points
 // merged (docs/design-space.md "The table").
 #pragma once
 
 #include <cstddef>
 #include <functional>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -25,10 +27,13 @@ struct PlanPoint {
 struct Plan {
   std::string sweep;                 // the sweep file, as given
   std::vector<std::string> columns;  // the swept keys
-  std::vector<PlanPoint> points;     // every point, by index
+  size_t total = 0;                  // points of the whole sweep
+  std::string hash;                  // of every point's id and values: the same sweep
+  std::map<size_t, PlanPoint> points;  // those covered (a shard's, --only's, or all), by index
 };
 
-Plan make_plan(const SweepFile& sweep, const std::vector<Resolved>& points);
+// The plan of `covered` (indices into `points`, every point of `sweep`).
+Plan make_plan(const SweepFile& sweep, const std::vector<Resolved>& points, const std::vector<size_t>& covered);
 std::string plan_json(const Plan& plan);
 // DIR/sweep.json; InputError naming it when missing or not a plan.
 Plan read_plan(const std::string& dir);
@@ -43,7 +48,8 @@ struct Table {
   std::string csv, jsonl;
 };
 // The rows of the points `indices` of `plan`, in that order; `result(id)`
-// is a point's result, null when there is none (the row says "missing").
+// is a point's result, null when there is none (the row says "missing"; a
+// point the plan does not cover has its index alone).
 Table make_table(const Plan& plan, const std::vector<size_t>& indices,
                  const std::function<const nlohmann::json*(const std::string& id)>& result);
 
