@@ -191,6 +191,18 @@ TEST(SweepFile, ShortHashIsFnv1a) {
   EXPECT_EQ(short_hash("a"), "af63dc4c8601");  // 0xaf63dc4c8601ec8c
 }
 
+// Every sweep file of the docs reads, and its first point resolves.
+TEST(SweepFile, DocsSweepsRead) {
+  namespace fs = std::filesystem;
+  size_t n = 0;
+  for (const auto& e : fs::directory_iterator(fs::path(VPSIM_TESTS_DIR).parent_path() / "docs" / "sweeps")) {
+    const SweepFile s = load_sweep(e.path().string());
+    EXPECT_FALSE(resolve(s, 0).refused) << e.path();
+    ++n;
+  }
+  EXPECT_GE(n, 3u);
+}
+
 // The seeds of the fuzz harness through its body (tests/fuzz/harness_sweep.h):
 // each accepted, and what an accepted sweep must hold, held.
 TEST(SweepFile, FuzzSeedsReplay) {
