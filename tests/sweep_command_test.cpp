@@ -207,6 +207,16 @@ TEST_F(SweepCommand, ShardsAndSinglePointsMergeIntoTheTableOfOneRun) {
   EXPECT_EQ(without_wall_time(slurp(dir_ / "merged" / "results.csv")), without_wall_time(all));
   EXPECT_NE(without_wall_time(all), without_wall_time(slurp(dir_ / "s1" / "results.csv")));
 
+  // Ids do not depend on how the sweep file is named (its volume file is
+  // named relative to it): by a relative name from its folder, or absolute.
+  write("v_8x8x8_uint8.raw", std::string(512, '\x40'));
+  const std::string vf = write("v.toml", "volume = \"v_8x8x8_uint8.raw\"\n[[axis]]\nhw = \"pipelines\"\nvalues = [2, 4]\n");
+  const std::string abs = vpsim("sweep " + vf + " --list --out " + d + "/rel").out;
+  ASSERT_EQ(std::system(("cd " + d + " && " + VPSIM_BINARY + " sweep v.toml --list --out rel > rel.txt").c_str()), 0);
+  EXPECT_EQ(slurp(dir_ / "rel.txt"), abs);
+  ASSERT_EQ(lines(abs).size(), 2u);
+  ASSERT_EQ(std::system((lines(abs)[0] + " > /dev/null 2>&1").c_str()), 0);  // from another folder
+
   // --list: one command per point, each run on its own, merged.
   ASSERT_EQ(vpsim("sweep " + file + " --list --out " + d + "/one").code, 0);
   const auto commands = lines(slurp(dir_ / "out.txt"));

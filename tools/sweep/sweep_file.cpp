@@ -19,10 +19,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// A file the sweep names, against the sweep file's folder unless absolute.
+// A file the sweep names, against the sweep file's folder unless absolute;
+// made absolute, so that the points' ids (which hash the file names) do not
+// depend on the directory the sweep was started from.
 std::string beside(const std::string& sweep_path, const std::string& file) {
   if (file.empty() || fs::path(file).is_absolute()) return file;
-  return (fs::path(sweep_path).parent_path() / file).lexically_normal().string();
+  return (fs::absolute(sweep_path).parent_path() / file).lexically_normal().string();
 }
 
 bool names_file(const std::string& hw) {
