@@ -1,8 +1,8 @@
 // `vpsim sweep` end to end, on 16^3 volumes: one row per point, refused
 // points recorded, the same cycles as `vpsim run`, resuming, a crashed or
-// failing point recorded while the others go on, a stop by SIGTERM that
-// keeps what finished, shards and single points merged into the table of one
-// run, and bad input refused with nothing written.
+// failing point recorded while the others go on, a stop by SIGTERM or SIGINT
+// that keeps what finished, shards and single points merged into the table of
+// one run, and bad input refused with nothing written.
 #include <signal.h>
 #include <sys/wait.h>
 
@@ -164,7 +164,9 @@ TEST_F(SweepCommand, ACrashOrAnInternalErrorIsRecordedAndTheSweepGoesOn) {
   }
 }
 
-TEST_F(SweepCommand, SigtermStopsTheWorkersAndKeepsWhatFinished) {
+class SweepStop : public SweepCommand, public ::testing::WithParamInterface<int> {};
+
+TEST_P(SweepStop, TheSignalStopsTheWorkersAndKeepsWhatFinished) {
   const std::string file = write("s.toml", kSweep);
   const std::string out = (dir_ / "out").string();
   ASSERT_EQ(vpsim("sweep " + file + " --list --out " + out).code, 0);
@@ -178,11 +180,11 @@ TEST_F(SweepCommand, SigtermStopsTheWorkersAndKeepsWhatFinished) {
   for (int i = 0; i < 400 && !(fs::exists(out + "/points") && point_files(out) == 11); ++i)
     std::this_thread::sleep_for(std::chrono::milliseconds(25));
   ASSERT_EQ(point_files(out), 11u);
-  kill(pid, SIGTERM);
+  kill(pid, GetParam());
   int status = 0;
   ASSERT_EQ(waitpid(pid, &status, 0), pid);
   ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), 143) << slurp(dir_ / "e.txt");
+  EXPECT_EQ(WEXITSTATUS(status), 128 + GetParam()) << slurp(dir_ / "e.txt");
   EXPECT_FALSE(fs::exists(out + "/results.csv"));
   for (const auto& e : fs::directory_iterator(out + "/points"))
     EXPECT_EQ(e.path().extension(), ".json") << e.path();  // no temporary left
@@ -191,6 +193,9 @@ TEST_F(SweepCommand, SigtermStopsTheWorkersAndKeepsWhatFinished) {
   ASSERT_EQ(resumed.code, 0) << resumed.err;
   EXPECT_NE(resumed.out.find("(1 run, 11 done before"), std::string::npos) << resumed.out;
 }
+
+INSTANTIATE_TEST_SUITE_P(Signals, SweepStop, ::testing::Values(SIGTERM, SIGINT),
+                         [](const auto& info) { return std::string(info.param == SIGINT ? "Sigint" : "Sigterm"); });
 
 TEST_F(SweepCommand, ShardsAndSinglePointsMergeIntoTheTableOfOneRun) {
   const std::string file = write("s.toml", kSweep);
