@@ -17,6 +17,7 @@
 #include "hwmodel/config_error.h"
 #include "hwmodel/hw_config.h"
 #include "tests/hw_check.h"
+#include "traces/images/image_quality.h"
 
 namespace vpsim {
 namespace {
@@ -190,6 +191,43 @@ TEST(FixedFrame, WeightsOfSixteenFractionBitsAreTheBinary32Ones) {
   EXPECT_NE(diff(a, render_golden(make_frame(s, vol, formats), vol, 1).base_plane), "bit-exact");
 }
 
+TEST(ImageQuality, ClosedForms) {
+  Image a(2, 2), b(2, 2);
+  for (auto& p : a.pixels) p = {0.25f, 0.5f, 0.75f, 1.0f};
+  b = a;
+  const ImageQuality same = image_quality(a, b);
+  EXPECT_TRUE(std::isinf(same.psnr_db));
+  EXPECT_EQ(same.max_error_steps, 0.0);
+  EXPECT_EQ(same.beyond_one_step, 0.0);
+  b.pixels[3].g += 2.0f / 255.0f;  // one channel of one pixel two steps off
+  b.pixels[1].r -= 0.5f / 255.0f;  // one half a step off
+  const ImageQuality q = image_quality(b, a);
+  EXPECT_NEAR(q.max_error_steps, 2.0, 1e-4);
+  EXPECT_NEAR(q.mean_error_steps, 2.5 / 16.0, 1e-5);
+  EXPECT_EQ(q.beyond_one_step, 0.25);
+  const double e2 = std::pow(2.0 / 255.0, 2) + std::pow(0.5 / 255.0, 2);
+  EXPECT_NEAR(q.psnr_db, 10.0 * std::log10(16.0 / e2), 1e-3);
+}
+
+// MIP of a constant volume: every ray that meets the volume shows c/max, so
+// a pixel format's error is |round(255·c/max)/255 − c/max| exactly.
+TEST(ImageQuality, ConstantVolumeUnderAPixelFormatHasItsKnownError) {
+  const Volume vol = load_volume("builtin:constant?dims=9x8x7&bits=12&value=1000");
+  const Scene s = default_scene({"compositing.mode=\"mip\"", "view.width=24", "view.height=24"});
+  arith::Formats formats;
+  formats.pixel = fmt("unorm8");
+  const FrameSetup exact = make_frame(s, vol), fixed = make_frame(s, vol, formats);
+  const Image a = render_golden(exact, vol, 1).base_plane, b = render_golden(fixed, vol, 1).base_plane;
+  const double x = double(float(1000.0f) * (1.0f / 4095.0f));
+  const double want = std::fabs(std::nearbyint(x * 255.0) / 255.0 - x) * 255.0;
+  const ImageQuality q = image_quality(b, a);
+  EXPECT_NEAR(q.max_error_steps, want, 1e-4);
+  EXPECT_EQ(q.beyond_one_step, 0.0);
+  size_t hit = 0;
+  for (const arith::Rgba& p : a.pixels) hit += p.a == 1.0f;
+  EXPECT_NEAR(q.mean_error_steps, want * 3.0 * double(hit) / (4.0 * double(a.pixels.size())), 1e-4);
+}
+
 // The narrow datapath of the study's candidates, and random formats.
 hw::HwConfig fixed_hw(int pipelines) {
   hw::HwConfig h = ideal(pipelines);
@@ -257,6 +295,30 @@ TEST(FixedHw, BitExactWithCropClipSectionsAndStalls) {
          {random_direction(rng), "view.width=40", "view.height=40",
           "clip=[{normal=[1.0,0.5,0.2],distance=-2.0,thickness=6.0,falloff=2.0}]"},
          h});
+}
+
+// On-chip storage follows the widths: the ray state, the links and the beam
+// FIFOs shrink with narrower formats, by the formulas of docs/architecture.md.
+TEST(FixedHw, StorageFollowsTheFormats) {
+  hw::HwConfig wide = ideal(4), narrow = ideal(4);
+  narrow.formats.sample = fmt("uq12.4");
+  narrow.formats.gradient = fmt("sq11.6");
+  narrow.formats.accumulator_rgb = fmt("uq1.7");
+  narrow.formats.accumulator_alpha = fmt("uq1.11");
+  narrow.formats.table_rgb = fmt("unorm8");
+  narrow.formats.table_alpha = fmt("unorm12");
+  const Case c{"builtin:marschner-lobb?dims=19x17x15&bits=12", {"view.width=40", "view.height=40"}, wide};
+  const hw::ChipResult a = check(c);
+  const hw::ChipResult b = check({c.volume, c.scene, narrow});
+  const double entries = stat(a, "compositor.ray_states.storage_bits") / 160.0;
+  EXPECT_EQ(stat(b, "compositor.ray_states.storage_bits"), entries * (3 * 8 + 12 + 16));
+  const double colour = 3 * 8 + 12;
+  EXPECT_EQ(stat(b, "link.samples.storage_bits"), stat(b, "link.samples.capacity") * 4 * (16 + 18 + colour));
+  EXPECT_EQ(stat(b, "link.gradients.storage_bits"), stat(b, "link.gradients.capacity") * 4 * (16 + 3 * 18 + colour));
+  EXPECT_EQ(stat(b, "link.shaded.storage_bits"), stat(b, "link.shaded.capacity") * 4 * (16 + 32 + 3 * 18 + colour));
+  EXPECT_EQ(stat(b, "gradient.beam_fifo1.storage_bits"), stat(b, "gradient.beam_fifo1.capacity") * 4 * (16 + 18));
+  EXPECT_LT(b.sram_bits, a.sram_bits);
+  EXPECT_EQ(a.cycles, b.cycles) << "without sectioning the formats change no cycle";
 }
 
 TEST(FixedHw, BitExactInRandomFormats) {

@@ -9,7 +9,7 @@ add_library(vpsim_sweep STATIC sweep/sweep_file.cpp sweep/sweep_point.cpp sweep/
                                sweep/sweep_command.cpp)
 target_include_directories(vpsim_sweep PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vpsim_sweep PUBLIC vpsim_scene vpsim_hwmodel vpsim_volumes nlohmann_json::nlohmann_json
-                      PRIVATE vpsim_frame vpsim_files vpsim_summaries CLI11::CLI11)
+                      PRIVATE vpsim_frame vpsim_golden vpsim_images vpsim_files vpsim_summaries CLI11::CLI11)
 
 add_executable(vpsim vpsim.cpp fps.cpp)
 target_link_libraries(vpsim PRIVATE vpsim_golden vpsim_hwmodel vpsim_traces vpsim_images vpsim_fps_set vpsim_sweep CLI11::CLI11)

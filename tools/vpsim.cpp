@@ -34,8 +34,9 @@
 #include "hwmodel/chip.h"
 #include "hwmodel/hw_config.h"
 #include "traces/files/atomic_file.h"
-#include "traces/images/image_io.h"
 #include "traces/files/output_dir.h"
+#include "traces/images/image_io.h"
+#include "traces/images/image_quality.h"
 #include "traces/summaries/run_summary.h"
 #include "traces/summaries/summary.h"
 #include "tools/fps.h"
@@ -221,6 +222,12 @@ int run_sim(const RunArgs& args, const std::string& command) {
     }
   }
   const Image image = warp_to_image(result.base_plane, frame);
+  // Fixed number formats: the final image against the binary32 golden's.
+  std::optional<ImageQuality> quality;
+  if (!config.formats.all_binary32()) {
+    const FrameSetup exact = make_frame(scene, volume);
+    quality = image_quality(image, warp_to_image(render_golden(exact, volume, sa.threads).base_plane, exact));
+  }
 
   FileSet files;
   const auto write = [&](const char* name, const auto& writer) {
@@ -243,6 +250,7 @@ int run_sim(const RunArgs& args, const std::string& command) {
   run.config = &config;
   run.result = &result;
   run.check = check;
+  run.quality = quality;
   for (const std::string& p : files.paths()) {
     const fs::path rel = fs::path(p).lexically_relative(sa.out);
     run.outputs.push_back(!rel.empty() && *rel.begin() != ".." ? rel.string() : p);
@@ -257,7 +265,12 @@ int run_sim(const RunArgs& args, const std::string& command) {
             << num(1.0 / frame_s, 4) << " fps at " << num(config.clock_mhz(), 4) << " MHz, "
             << num(double(result.samples) / frame_s / 1e6, 4) << " M samples/s; simulated in "
             << num(result.wall_s, 3) << " s (" << num(double(result.samples) / result.wall_s / 1e6, 3)
-            << " M samples/s on the host); check: " << check << " -> " << sa.out << "\n";
+            << " M samples/s on the host); check: " << check;
+  if (quality)
+    std::cout << "; against binary32: PSNR " << num(quality->psnr_db, 4) << " dB, max " << num(quality->max_error_steps, 3)
+              << " and mean " << num(quality->mean_error_steps, 3) << " 8-bit steps, "
+              << num(quality->beyond_one_step * 100, 3) << " % of pixels off by more than one step";
+  std::cout << " -> " << sa.out << "\n";
   for (const std::string& p : files.paths()) std::cout << "  " << p << "\n";
   return args.check && check != "bit-exact" ? kExitDiffer : 0;
 }
@@ -306,6 +319,9 @@ int run_compare(const std::string& path_a, const std::string& path_b) {
             << "max error: " << num(c.max_error, 9) << " at (" << c.max_x << ", " << c.max_y << ") channel "
             << c.max_channel << " (" << channel[std::clamp(c.max_channel, 0, 3)] << ")\n"
             << "mean error: " << num(c.mean_error, 9) << "\n";
+  const ImageQuality q = image_quality(a, b);
+  std::cout << "in 8-bit steps: max " << num(q.max_error_steps, 4) << ", mean " << num(q.mean_error_steps, 4) << "; "
+            << num(q.beyond_one_step * 100, 4) << " % of pixels off by more than one step\n";
   return kExitDiffer;
 }
 

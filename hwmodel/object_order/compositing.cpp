@@ -10,14 +10,22 @@
 
 namespace vpsim::hw {
 namespace {
-constexpr int kStateBits = 160;  // ops::RayState: RGBA, extreme, local, previous (32 bits each) and flags
+
+// A ray state's bits: RGBA in the accumulator formats and one value in the
+// sample format (the MIP family's extreme, or preintegration's previous
+// sample); its flags ride free. 160 in binary32.
+int state_bits(const arith::Formats& f) {
+  return 3 * f.accumulator_rgb.width() + f.accumulator_alpha.width() + f.sample.width();
 }
+
+}  // namespace
 
 template <int P>
 Compositor<P>::Compositor(const sim::Clock& clock, const FrameSetup& frame, const std::vector<Section>& sections,
                           const std::vector<int>& planes, const CompositorConfig& config,
                           sim::Fifo<ShadedGroup<P>>& in)
-    : Stage(clock, "compositing"), clock_(clock), frame_(frame), sections_(sections), in_(in), last_plane_(planes.back()), config_(config),
+    : Stage(clock, "compositing"), clock_(clock), frame_(frame), sections_(sections), in_(in),
+      last_plane_(planes.back()), config_(config), state_bits_(state_bits(frame.formats)),
       kind_(!ops::alpha_mode(frame.mode)                          ? Kind::Value
             : frame.order == ClassifyOrder::Preintegrated ? Kind::Preintegrated
                                                           : Kind::Alpha),
@@ -33,7 +41,7 @@ Compositor<P>::Compositor(const sim::Clock& clock, const FrameSetup& frame, cons
                 ch_ = frame.pdims[1] + 1;
                 return size_t(cw_) * size_t(ch_);
               }(),
-              kStateBits, unsigned(P + 1), unsigned(P + 1)),  // the lanes' ports and the mover's
+              state_bits_, unsigned(P + 1), unsigned(P + 1)),  // the lanes' ports and the mover's
       tags_(states_.entries(), 0), pending_(states_.entries(), 0), written_at_(states_.entries(), ~uint64_t(0)),
       base_(frame.base_width, frame.base_height) {
   VPSIM_CHECK(config.section_memory_bits > 0);
@@ -61,7 +69,7 @@ Compositor<P>::Compositor(const sim::Clock& clock, const FrameSetup& frame, cons
     throw ConfigError("section_memory_states",
                       "the section memory holds " + std::to_string(config.section_memory_states) +
                           " ray states; this frame needs " + std::to_string(section_memory_needed_states) +
-                          " (" + std::to_string(section_memory_needed_states * kStateBits / 8) + " bytes)");
+                          " (" + std::to_string(section_memory_needed_states * state_bits_ / 8) + " bytes)");
   section_memory_.resize(section_memory_needed_states);
 }
 
@@ -161,13 +169,13 @@ void Compositor<P>::plan_transition(const Window& from, const Window* to, bool l
 // Called only with moves queued (tick keeps the idle cycles out).
 template <int P>
 void Compositor<P>::move(int budget) {
-  port_bits_ = std::min<int64_t>(port_bits_ + config_.section_memory_bits, kStateBits + config_.section_memory_bits);
+  port_bits_ = std::min<int64_t>(port_bits_ + config_.section_memory_bits, state_bits_ + config_.section_memory_bits);
   for (int n = 0; n < budget && next_op_ < ops_.size(); ++n) {
     const Op& op = ops_[next_op_];
-    if (op.move != Move::Finish && port_bits_ < kStateBits) break;  // the section memory's port is busy
+    if (op.move != Move::Finish && port_bits_ < state_bits_) break;  // the section memory's port is busy
     const size_t s = op.slot;
     if (written_at_[s] == clock_.now) break;  // written this cycle: its value lands next cycle
-    if (op.move != Move::Finish) port_bits_ -= kStateBits;
+    if (op.move != Move::Finish) port_bits_ -= state_bits_;
     const uint64_t t = tag(op.u, op.v);
     VPSIM_CHECK(tags_[s] == 0 || tags_[s] == t);
     if (op.move == Move::Fill) {

@@ -141,6 +141,7 @@ class Compositor final : public Stage {
   sim::Fifo<ShadedGroup<P>>& in_;
   int last_plane_;
   CompositorConfig config_;
+  int state_bits_;  // one ray state, in the frame's number formats
   int cw_ = 1, ch_ = 1;
   Kind kind_;
   ops::Blend blend_;

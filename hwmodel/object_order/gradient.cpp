@@ -13,9 +13,12 @@ template <int P, bool C>
 Gradient<P, C>::Gradient(const sim::Clock& clock, const FrameSetup& frame, int groups,
                          sim::Fifo<SampleGroup<P, C>>& in, LinkTiming link)
     : Stage(clock, "gradient"), frame_(frame), gradients_(ops::needs_gradient(frame)), in_(in),
-      out_(clock, "link.gradients", link.depth(), unsigned(32 * P * 8), unsigned(link.latency)),
-      beam1_(clock, "gradient.beam_fifo1", size_t(groups) + 1, unsigned(64 * P)),
-      beam2_(clock, "gradient.beam_fifo2", size_t(groups) + 1, unsigned(64 * P)) {}
+      out_(clock, "link.gradients", link.depth(), unsigned(P) * gradient_lane_bits(frame.formats),
+           unsigned(link.latency)),
+      beam1_(clock, "gradient.beam_fifo1", size_t(groups) + 1,
+             unsigned(P * (frame.formats.sample.width() + frame.formats.gradient.width()))),
+      beam2_(clock, "gradient.beam_fifo2", size_t(groups) + 1,
+             unsigned(P * (frame.formats.sample.width() + frame.formats.gradient.width()))) {}
 
 template <int P, bool C>
 void Gradient<P, C>::register_stats(sim::Registry& registry) {

@@ -94,6 +94,22 @@ struct ShadedGroup {  // classified and shaded, with visibility, ready to compos
   alignas(16) std::array<arith::Vec3f, P> gradient;  // preintegration shades in the compositor
 };
 
+// Storage bits of one lane of a link's group in the frame's number formats:
+// the model carries floats, the hardware holds these widths. Interpolation's
+// own quantities (the column groups) have no format yet: 32 bits each.
+inline unsigned colour_bits(const arith::Formats& f) {
+  return unsigned(3 * f.table_rgb.width() + f.table_alpha.width());
+}
+inline unsigned sample_lane_bits(const arith::Formats& f) {  // value, g_k, colour
+  return unsigned(f.sample.width() + f.gradient.width()) + colour_bits(f);
+}
+inline unsigned gradient_lane_bits(const arith::Formats& f) {  // value, gradient, colour
+  return unsigned(f.sample.width() + 3 * f.gradient.width()) + colour_bits(f);
+}
+inline unsigned shaded_lane_bits(const arith::Formats& f) {  // value, clip weight (32), colour, gradient
+  return unsigned(f.sample.width() + 32 + 3 * f.gradient.width()) + colour_bits(f);
+}
+
 // Without colours a group holds only what is used (P = 4: 80, 48, 80 bytes).
 static_assert(sizeof(ColumnGroup<4, false>) == 80 && sizeof(SampleGroup<4, false>) == 48 &&
               sizeof(GradientGroup<4, false>) == 80);

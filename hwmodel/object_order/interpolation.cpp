@@ -198,7 +198,7 @@ template <int P, bool C>
 InterpolateJK<P, C>::InterpolateJK(const sim::Clock& clock, const FrameSetup& frame, int groups,
                                    sim::Fifo<ColumnGroup<P, C>>& in, LinkTiming link)
     : Stage(clock, "interp.lerp_jk"), frame_(frame), in_(in),
-      out_(clock, "link.samples", link.depth(), unsigned(32 * P * 6), unsigned(link.latency)),
+      out_(clock, "link.samples", link.depth(), unsigned(P) * sample_lane_bits(frame.formats), unsigned(link.latency)),
       beam_(clock, "interp.beam_fifo", size_t(groups) + 1, unsigned(32 * ColumnGroup<P, C>::kRows * P)) {}
 
 template <int P, bool C>

@@ -13,7 +13,7 @@ template <int P, bool C>
 Shader<P, C>::Shader(const sim::Clock& clock, const FrameSetup& frame, const std::vector<Section>& sections,
                      sim::Fifo<GradientGroup<P, C>>& in, LinkTiming link)
     : Stage(clock, "shading"), frame_(frame), sections_(sections), in_(in),
-      out_(clock, "link.shaded", link.depth(), unsigned(32 * P * 9), unsigned(link.latency)),
+      out_(clock, "link.shaded", link.depth(), unsigned(P) * shaded_lane_bits(frame.formats), unsigned(link.latency)),
       alpha_(ops::alpha_mode(frame.mode) && frame.order != ClassifyOrder::Preintegrated),
       cropped_(frame.crop || !frame.clips.empty()) {}
 

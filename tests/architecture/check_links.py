@@ -50,6 +50,8 @@ def picture_links():
         lhs, rhs = body.split("─►", 1)
         lhs = re.sub(r"\([^)]*\)", "", lhs)
         rhs = re.sub(r"\([^)]*\)", "", rhs)
+        # "golden/{scene, volumes}" stands for golden/scene, golden/volumes
+        rhs = re.sub(r"(\S+/)\{([^}]*)\}", lambda m: ", ".join(m.group(1) + x.strip() for x in m.group(2).split(",")), rhs)
         for a in (x.strip() for x in lhs.split(",")):
             for b in (x.strip() for x in rhs.split(",")):
                 if a and b:

@@ -2,6 +2,7 @@
 #include "tools/sweep/sweep_point.h"
 
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <new>
 #include <string_view>
@@ -9,9 +10,12 @@
 #include <unistd.h>
 
 #include "golden/frame/frame.h"
+#include "golden/frame/warp.h"
 #include "golden/input/errors.h"
+#include "golden/raycaster.h"
 #include "hwmodel/chip.h"
 #include "sim/error.h"
+#include "traces/images/image_quality.h"
 #include "traces/summaries/summary.h"
 
 namespace vpsim::sweep {
@@ -66,7 +70,21 @@ json metrics_of(const Resolved& p, const Volume& v, const FrameSetup& f, const h
   m["onchip_sram"] = r.sram_bits;
   m["section_memory.writes"] = stat_or_zero("section_memory.writes");
   m["section_memory.reads"] = stat_or_zero("section_memory.reads");
+  for (const char* q : {"quality.psnr", "quality.max_error", "quality.mean_error", "quality.beyond_one_step"})
+    m[q] = nullptr;  // binary32: the golden itself
   return m;
+}
+
+// With fixed number formats, the point's final image against the binary32
+// golden's, as `vpsim run` reports it (traces/images/image_quality.h).
+void add_quality(json& m, const Scene& scene, const Volume& volume, const FrameSetup& frame, const hw::ChipResult& r) {
+  const FrameSetup exact = make_frame(scene, volume);
+  const ImageQuality q = image_quality(warp_to_image(r.base_plane, frame),
+                                       warp_to_image(render_golden(exact, volume, 1).base_plane, exact));
+  m["quality.psnr"] = std::isfinite(q.psnr_db) ? json(q.psnr_db) : json("inf");
+  m["quality.max_error"] = q.max_error_steps;
+  m["quality.mean_error"] = q.mean_error_steps;
+  m["quality.beyond_one_step"] = q.beyond_one_step * 100;
 }
 
 // A test hook (docs/design-space.md): VPSIM_SWEEP_FAULT=ID:abort,
@@ -108,6 +126,10 @@ const std::vector<Metric>& metrics() {
       {"onchip_sram", "bits"},
       {"section_memory.writes", "ray states"},
       {"section_memory.reads", "ray states"},
+      {"quality.psnr", "dB"},
+      {"quality.max_error", "8-bit steps"},
+      {"quality.mean_error", "8-bit steps"},
+      {"quality.beyond_one_step", "%"},
   };
   return kMetrics;
 }
@@ -132,12 +154,13 @@ json run_point(const Resolved& p, VolumeCache& volumes) {
   if (p.refused) return point_result(p, "refused", *p.refused, 0);
   try {
     const Volume& volume = volumes.get(p.scene);
-    const FrameSetup frame = make_frame(p.scene, volume);
+    const FrameSetup frame = make_frame(p.scene, volume, p.config.formats);
     injected_fault(p.id);
     const hw::ChipResult r = hw::simulate(p.config, frame, volume);
     json out = point_result(p, "ok", "", 0);
     out["stats"] = stats_object(r);
     out["metrics"] = metrics_of(p, volume, frame, r, out["stats"]);
+    if (!p.config.formats.all_binary32()) add_quality(out["metrics"], p.scene, volume, frame, r);
     out["simulate_s"] = r.wall_s;  // of wall_s, the simulation's own; the rest is the point's overhead
     out["wall_s"] = seconds_since(t0);
     return out;

@@ -5,4 +5,4 @@ add_library(vpsim_summaries STATIC
 )
 vpsim_library_includes(vpsim_summaries)
 target_compile_definitions(vpsim_summaries PRIVATE VPSIM_VERSION="${PROJECT_VERSION}")
-target_link_libraries(vpsim_summaries PUBLIC vpsim_golden vpsim_hwmodel PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(vpsim_summaries PUBLIC vpsim_golden vpsim_hwmodel vpsim_images PRIVATE nlohmann_json::nlohmann_json)

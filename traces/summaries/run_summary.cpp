@@ -2,6 +2,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
+
 namespace vpsim {
 
 std::string sim_stats_json(const SimRun& run) {
@@ -32,6 +34,18 @@ std::string sim_stats_json(const SimRun& run) {
   put("clock", run.config->clock_mhz(), "MHz", "modelled pipeline clock");
   put("pipelines", run.config->pipelines, "pipelines", "");
   put("onchip_sram", double(r.sram_bits), "bits", "slice memories, FIFOs and the compositing buffer");
+  if (run.quality) {
+    const ImageQuality& q = *run.quality;
+    json quality = json::object();
+    auto qput = [&](const char* name, double value, const char* unit, const char* what) {
+      quality[name] = {{"value", std::isfinite(value) ? json(value) : json("inf")}, {"unit", unit}, {"description", what}};
+    };
+    qput("psnr", q.psnr_db, "dB", "final image against the binary32 golden's, peak 1.0, over R, G, B, alpha");
+    qput("max_error", q.max_error_steps, "8-bit steps", "largest channel error (1 step = 1/255)");
+    qput("mean_error", q.mean_error_steps, "8-bit steps", "mean channel error");
+    qput("beyond_one_step", q.beyond_one_step, "fraction", "pixels with a channel off by more than one 8-bit step");
+    j["quality"] = quality;
+  }
   j["summary"] = head;
   j["host"] = {{"wall_s", r.wall_s},
                {"simulated_cycles_per_s", double(r.cycles) / r.wall_s},

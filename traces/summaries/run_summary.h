@@ -2,6 +2,7 @@
 // resolved configuration's file names, and every registered statistic.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -9,6 +10,7 @@
 #include "golden/volumes/volume.h"
 #include "hwmodel/chip.h"
 #include "hwmodel/hw_config.h"
+#include "traces/images/image_quality.h"
 
 namespace vpsim {
 
@@ -19,6 +21,8 @@ struct SimRun {
   const hw::HwConfig* config = nullptr;
   const hw::ChipResult* result = nullptr;
   std::string check;  // "bit-exact", a difference, or "not checked"
+  // With fixed number formats: the final image against the binary32 golden's.
+  std::optional<ImageQuality> quality;
   std::vector<std::string> outputs;
 };
 
