@@ -218,4 +218,35 @@ TEST(SweepFile, FuzzSeedsReplay) {
   EXPECT_GE(n, 3u);
 }
 
+// [objectives]: the table's Pareto front (tools/sweep/pareto.h).
+// kTwoAxes, an axis of strings, and an [objectives] table of `lines`.
+std::string with_objectives(const char* lines = nullptr) {
+  std::string s = kTwoAxes;
+  s.append("[[axis]]\nhw = \"memory.layout\"\nvalues = [\"linear\", \"blocked\"]\n");
+  if (lines) s.append("[objectives]\n").append(lines);
+  return s;
+}
+
+TEST(ParetoObjectives, ReadFromTheSweepFile) {
+  const SweepFile s = parse(with_objectives("maximise = [\"fps\"]\nminimise = [\"onchip_sram\", \"pipelines\"]\n"));
+  EXPECT_EQ(s.objectives.maximise, std::vector<std::string>{"fps"});
+  EXPECT_EQ(s.objectives.minimise, (std::vector<std::string>{"onchip_sram", "pipelines"}));
+  EXPECT_TRUE(parse(with_objectives()).objectives.empty());
+}
+
+TEST(ParetoObjectives, UnknownOrRepeatedColumnsAreOneLineErrorsNamingTheKey) {
+  EXPECT_EQ(error_of(with_objectives("maximise = [\"fsp\"]\n")),
+            "/tmp/s.toml: objectives.maximise[0]: unknown column \"fsp\" (a numeric column of results.csv, without "
+            "its unit); did you mean fps?");
+  // A swept key of strings and the volume's dims are no numbers.
+  EXPECT_NE(error_of(with_objectives("minimise = [\"fps\", \"memory.layout\"]\n")).find("objectives.minimise[1]: unknown column"),
+            std::string::npos);
+  EXPECT_NE(error_of(with_objectives("minimise = [\"volume\"]\n")).find("unknown column"), std::string::npos);
+  EXPECT_NE(error_of(with_objectives("minimise = [\"fps [frames/s]\"]\n")).find("unknown column"), std::string::npos);
+  EXPECT_EQ(error_of(with_objectives("maximise = [\"fps\"]\nminimise = [\"fps\"]\n")),
+            "/tmp/s.toml: objectives.minimise[0]: \"fps\" is an objective twice");
+  EXPECT_NE(error_of(with_objectives("maximize = [\"fps\"]\n")).find("objectives.maximize"), std::string::npos);
+  EXPECT_NE(error_of(with_objectives("maximise = \"fps\"\n")).find("objectives.maximise"), std::string::npos);
+}
+
 }  // namespace

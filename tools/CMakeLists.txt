@@ -5,7 +5,7 @@ target_include_directories(vpsim_fps_set PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vpsim_fps_set PUBLIC vpsim_volumes vpsim_scene PRIVATE vpsim_hwmodel)
 
 # `vpsim sweep` (docs/design-space.md): the sweep file, its points, the workers, the table.
-add_library(vpsim_sweep STATIC sweep/sweep_file.cpp sweep/sweep_point.cpp sweep/sweep_table.cpp sweep/worker_pool.cpp
+add_library(vpsim_sweep STATIC sweep/sweep_file.cpp sweep/sweep_point.cpp sweep/sweep_table.cpp sweep/pareto.cpp sweep/worker_pool.cpp
                                sweep/sweep_command.cpp)
 target_include_directories(vpsim_sweep PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(vpsim_sweep PUBLIC vpsim_scene vpsim_hwmodel vpsim_volumes nlohmann_json::nlohmann_json

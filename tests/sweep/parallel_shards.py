@@ -60,6 +60,13 @@ def main():
         statuses = {r[head.index("status")] for r in raw[1:]}
         if statuses != {"ok", "refused"}:
             problems.append(f"statuses {sorted(statuses)}, expected ok and refused")
+        if "pareto" not in head:
+            problems.append("no column 'pareto' (the sweep file names objectives)")
+        else:
+            marks = {(r[head.index("status")], r[head.index("pareto")]) for r in raw[1:]}
+            if marks != {("ok", "true"), ("ok", "false"), ("refused", "false")}:
+                problems.append(f"status and pareto {sorted(marks)}: expected ok points on and off the front, "
+                                "refused ones off it")
         for other in ("merged", "merged_points"):
             _, rows, _ = table(d / other / "results.csv")
             if rows != whole:

@@ -265,7 +265,7 @@ int run_merge(const SweepArgs& a) {
       plan = std::move(p);
       continue;
     }
-    if (p.hash != plan.hash || p.columns != plan.columns || p.total != plan.total)
+    if (p.hash != plan.hash || p.columns != plan.columns || p.total != plan.total || p.objectives != plan.objectives)
       fail_input(quote_input(d) + ": holds another sweep than " + quote_input(a.merge_dirs.front()) +
                  " (its points differ)");
     plan.points.merge(p.points);

@@ -1,11 +1,13 @@
 // The sweep file and its points: tools/sweep/sweep_file.h.
 #include "tools/sweep/sweep_file.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <limits>
 #include <set>
+#include <tuple>
 
 #include "golden/input/errors.h"
 #include "golden/input/input_file.h"
@@ -185,6 +187,35 @@ void check_keys(const SweepFile& s) {
     }
 }
 
+// Each objective names a numeric column of the table, once.
+void check_objectives(SweepFile& s, TomlReader& cx, TomlTable& t, const std::optional<std::vector<std::string>>& maximise,
+                      const std::optional<std::vector<std::string>>& minimise) {
+  std::vector<std::string> numeric;
+  for (const Axis& a : s.axes)
+    for (const AxisKey& k : a.keys)
+      if (std::all_of(k.values.begin(), k.values.end(), [](const Value& v) {
+            return v.kind == Value::Kind::Integer || v.kind == Value::Kind::Float;
+          }))
+        numeric.push_back(k.key);
+  const std::vector<std::string> known = objective_columns(numeric);
+  std::set<std::string> seen;
+  for (const auto& [list, name, out] : {std::tuple{&maximise, "maximise", &s.objectives.maximise},
+                                        std::tuple{&minimise, "minimise", &s.objectives.minimise}}) {
+    if (!*list) continue;
+    for (size_t i = 0; i < (*list)->size(); ++i) {
+      const std::string& c = (**list)[i];
+      const std::string key = cx.item(t.key(name), i);
+      if (std::find(known.begin(), known.end(), c) == known.end()) {
+        const std::string near = closest_key(c, known);
+        cx.fail(key, "unknown column \"" + quote_input(c) + "\" (a numeric column of results.csv, without its unit" +
+                         (near.empty() ? ")" : "); did you mean " + near + "?"));
+      }
+      if (!seen.insert(c).second) cx.fail(key, "\"" + quote_input(c) + "\" is an objective twice");
+      out->push_back(c);
+    }
+  }
+}
+
 }  // namespace
 
 std::string short_hash(const std::string& text) {
@@ -226,6 +257,8 @@ SweepFile parse_sweep(const std::string& text, const std::string& path) {
   const auto mark = [](TomlTable& t) {
     for (const char* k : {"scene", "hw", "values", "from", "to", "step"}) t.find(k);
   };
+  TomlTable objectives = top.table("objectives");
+  const auto maximise = objectives.strings("maximise"), minimise = objectives.strings("minimise");
   std::vector<TomlTable> axes = top.tables("axis").value_or(std::vector<TomlTable>{});
   std::vector<std::optional<std::vector<TomlTable>>> zips;
   for (TomlTable& at : axes) {
@@ -284,6 +317,7 @@ SweepFile parse_sweep(const std::string& text, const std::string& path) {
     for (const AxisKey& k : a.keys) s.columns.push_back(k.key);
   }
   check_keys(s);
+  check_objectives(s, cx, objectives, maximise, minimise);
   return s;
 }
 

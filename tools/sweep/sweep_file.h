@@ -14,6 +14,7 @@
 
 #include "golden/scene/scene.h"
 #include "hwmodel/hw_config.h"
+#include "tools/sweep/pareto.h"
 
 namespace vpsim::sweep {
 
@@ -52,12 +53,14 @@ struct SweepFile {
   std::vector<Axis> axes;      // outermost first; the volume list, if any, is axes[0]
   std::vector<std::string> columns;  // every swept key, in axis order: the table's columns
   size_t points = 1;           // the product of the axes' sizes
+  Objectives objectives;       // [objectives]: the table's Pareto front (none: no front)
 };
 
 // The text checked and read: through toml_safe_text, every key known (the
 // nearest suggested), strict types, empty axes, zero or wrong-signed steps,
 // unequal zipped lengths and more than kMaxPoints refused; then every swept
-// key checked against the keys of the base scene and hardware. Throws
+// key checked against the keys of the base scene and hardware, and every
+// objective against the table's numeric columns. Throws
 // InputError, one line "PATH: KEY: problem".
 SweepFile parse_sweep(const std::string& text, const std::string& path);
 // The file through the guarded input path (golden/input/input_file.h).

@@ -1,6 +1,7 @@
 // The plan and the table of a sweep: tools/sweep/sweep_table.h.
 #include "tools/sweep/sweep_table.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -45,6 +46,35 @@ const json& field(const json* r, const char* key) {
   return r && r->contains(key) ? (*r)[key] : kNull;
 }
 
+// The rows' objective values for the front: none for a row that is not
+// finished ("ok") or lacks a number for one of them.
+std::vector<bool> front_of(const Plan& plan, const std::vector<const PlanPoint*>& rows,
+                           const std::vector<const json*>& results) {
+  std::vector<std::string> names = plan.objectives.maximise;
+  names.insert(names.end(), plan.objectives.minimise.begin(), plan.objectives.minimise.end());
+  std::vector<std::optional<std::vector<double>>> values;
+  for (size_t i = 0; i < rows.size(); ++i) {
+    const json* r = results[i];
+    std::optional<std::vector<double>> v;
+    if (r && field(r, "status") == "ok") {
+      v.emplace();
+      for (const std::string& n : names) {
+        const auto c = std::find(plan.columns.begin(), plan.columns.end(), n);
+        const json& x = c != plan.columns.end() && size_t(c - plan.columns.begin()) < rows[i]->values.size()
+                            ? rows[i]->values[size_t(c - plan.columns.begin())]
+                            : field(&r->at("metrics"), n.c_str());
+        if (!x.is_number() || !std::isfinite(x.get<double>())) {
+          v.reset();
+          break;
+        }
+        v->push_back(x.get<double>());
+      }
+    }
+    values.push_back(std::move(v));
+  }
+  return pareto_front(values, plan.objectives.maximise.size());
+}
+
 }  // namespace
 
 Plan make_plan(const SweepFile& sweep, const std::vector<Resolved>& points, const std::vector<size_t>& covered) {
@@ -52,6 +82,7 @@ Plan make_plan(const SweepFile& sweep, const std::vector<Resolved>& points, cons
   p.sweep = sweep.path;
   p.columns = sweep.columns;
   p.total = points.size();
+  p.objectives = sweep.objectives;
   std::vector<PlanPoint> all;
   std::string whole = json(p.columns).dump();
   for (const Resolved& r : points) {
@@ -71,6 +102,7 @@ std::string plan_json(const Plan& plan) {
   j["columns"] = plan.columns;
   j["total"] = plan.total;
   j["hash"] = plan.hash;
+  j["objectives"] = {{"maximise", plan.objectives.maximise}, {"minimise", plan.objectives.minimise}};
   json pts = json::array();
   for (const auto& [i, p] : plan.points) pts.push_back({{"index", p.index}, {"id", p.id}, {"values", p.values}});
   j["points"] = pts;
@@ -87,6 +119,10 @@ Plan read_plan(const std::string& dir) {
     p.columns = j.at("columns").get<std::vector<std::string>>();
     p.total = j.at("total").get<size_t>();
     p.hash = j.at("hash").get<std::string>();
+    if (j.contains("objectives")) {
+      p.objectives.maximise = j["objectives"].at("maximise").get<std::vector<std::string>>();
+      p.objectives.minimise = j["objectives"].at("minimise").get<std::vector<std::string>>();
+    }
     for (const json& q : j.at("points")) {
       PlanPoint x{q.at("index").get<size_t>(), q.at("id").get<std::string>(), q.at("values")};
       if (!x.values.is_array() || x.values.size() != p.columns.size() || x.index >= p.total ||
@@ -120,20 +156,31 @@ Table make_table(const Plan& plan, const std::vector<size_t>& indices,
   std::vector<std::string> head = {"id", "index"};
   head.insert(head.end(), plan.columns.begin(), plan.columns.end());
   for (const Metric& m : metrics()) head.push_back(std::string(m.name) + " [" + m.unit + "]");
+  const bool pareto = !plan.objectives.empty();
+  if (pareto) head.push_back("pareto");
   for (const char* h : {"check", "status", "error", "wall_s [s]", "vpsim_version"}) head.push_back(h);
 
   Table t;
   for (size_t i = 0; i < head.size(); ++i) t.csv.append(i ? "," : "").append(csv_cell(head[i]));
   t.csv += "\n";
+  std::vector<PlanPoint> rows;
+  std::vector<const json*> results;
   for (size_t index : indices) {
     const auto it = plan.points.find(index);
-    const PlanPoint p = it != plan.points.end() ? it->second
-                                                : PlanPoint{index, "", json::array()};
-    const json* r = p.id.empty() ? nullptr : result(p.id);
+    rows.push_back(it != plan.points.end() ? it->second : PlanPoint{index, "", json::array()});
+    results.push_back(rows.back().id.empty() ? nullptr : result(rows.back().id));
+  }
+  std::vector<const PlanPoint*> row_ptrs;
+  for (const PlanPoint& p : rows) row_ptrs.push_back(&p);
+  const std::vector<bool> front = pareto ? front_of(plan, row_ptrs, results) : std::vector<bool>();
+  for (size_t row = 0; row < rows.size(); ++row) {
+    const PlanPoint& p = rows[row];
+    const json* r = results[row];
     std::vector<json> cells = {p.id, p.index};
     for (size_t c = 0; c < plan.columns.size(); ++c) cells.push_back(c < p.values.size() ? p.values[c] : json());
     const json* measured = r && r->contains("metrics") ? &r->at("metrics") : nullptr;
     for (const Metric& m : metrics()) cells.push_back(field(measured, m.name));
+    if (pareto) cells.push_back(bool(front[row]));
     cells.push_back(field(r, "check"));
     cells.push_back(r ? field(r, "status") : json("missing"));
     for (const char* k : {"error", "wall_s", "vpsim_version"}) cells.push_back(field(r, k));

@@ -29,6 +29,7 @@ struct Plan {
   std::vector<std::string> columns;  // the swept keys
   size_t total = 0;                  // points of the whole sweep
   std::string hash;                  // of every point's id and values: the same sweep
+  Objectives objectives;             // of the Pareto front; none: the table has no pareto column
   std::map<size_t, PlanPoint> points;  // those covered (a shard's, --only's, or all), by index
 };
 
@@ -49,7 +50,8 @@ struct Table {
 };
 // The rows of the points `indices` of `plan`, in that order; `result(id)`
 // is a point's result, null when there is none (the row says "missing"; a
-// point the plan does not cover has its index alone).
+// point the plan does not cover has its index alone). With objectives, a
+// `pareto` column marks the rows on the front of these rows' finished points.
 Table make_table(const Plan& plan, const std::vector<size_t>& indices,
                  const std::function<const nlohmann::json*(const std::string& id)>& result);
 
