@@ -96,6 +96,14 @@ add_test(NAME mutation_list COMMAND ${PROJECT_SOURCE_DIR}/tools/mutate --check)
 
 # The product stands alone: nothing in the tree cites the developers' shared folder
 # (docs/sources.md holds what vpsim takes from the published record).
+# tools/plot_sweep draws the smoke sweep's table (fps against SRAM and SDRAM
+# bandwidth, its Pareto front marked) into a PNG.
+add_test(NAME plot_sweep
+         COMMAND sh -c "rm -rf \"$0\" && \"$1\" sweep \"$2\" --out \"$0\" && \"$3\" \"$0\" --out \"$0/sweep.png\" && test -s \"$0/sweep.png\""
+                 ${CMAKE_CURRENT_BINARY_DIR}/plot_sweep $<TARGET_FILE:vpsim> ${PROJECT_SOURCE_DIR}/docs/sweeps/smoke.toml
+                 ${PROJECT_SOURCE_DIR}/tools/plot_sweep)
+set_tests_properties(plot_sweep PROPERTIES ENVIRONMENT MPLBACKEND=Agg)
+
 # docs/architecture.md's picture of the rooms' links is the CMakeLists'.
 add_test(NAME architecture_links
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_links.py ${PROJECT_SOURCE_DIR})
