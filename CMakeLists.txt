@@ -14,6 +14,11 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 # Bit-exactness between golden and hardware model depends on every float
 # operation being rounded on its own: no FMA contraction, no fast-math.
 add_compile_options(-Wall -Wextra -ffp-contract=off -fno-fast-math)
+# The Python module (tools/python) links the libraries into a shared object,
+# so they are position-independent; without semantic interposition, so that
+# calls inside a library stay direct and inlinable as in an executable.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+add_compile_options(-fno-semantic-interposition)
 
 option(VPSIM_SANITIZE "Build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 if(VPSIM_SANITIZE)

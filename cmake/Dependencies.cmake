@@ -25,3 +25,22 @@ find_library(TEEM_LIB teem PATHS /usr/lib REQUIRED)
 add_library(vpsim_teem INTERFACE)
 target_include_directories(vpsim_teem SYSTEM INTERFACE ${TEEM_INCLUDE_DIR})
 target_link_libraries(vpsim_teem INTERFACE ${TEEM_LIB})
+
+# The Python module (tools/python) and the Python tests: Debian's python3 by
+# default (a python3 earlier on PATH, e.g. pyenv's, would build a module
+# Debian's cannot import, and lack Debian's numpy and matplotlib;
+# -DPython3_EXECUTABLE=... picks another) and Debian's pybind11-dev.
+option(VPSIM_PYTHON "Build the vpsim Python module (tools/python)" ON)
+set(VPSIM_PYTHON_MODULE OFF)
+if(VPSIM_PYTHON)
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 CONFIG)
+  if(Python3_FOUND AND pybind11_FOUND)
+    set(VPSIM_PYTHON_MODULE ON)
+  else()
+    message(STATUS "vpsim: no Python module (needs python3-dev and pybind11-dev; tools/setup installs them)")
+  endif()
+endif()

@@ -103,6 +103,19 @@ add_test(NAME plot_sweep
                  ${CMAKE_CURRENT_BINARY_DIR}/plot_sweep $<TARGET_FILE:vpsim> ${PROJECT_SOURCE_DIR}/docs/sweeps/smoke.toml
                  ${PROJECT_SOURCE_DIR}/tools/plot_sweep)
 set_tests_properties(plot_sweep PROPERTIES ENVIRONMENT MPLBACKEND=Agg)
+# The Python module against the vpsim command, and the example that sweeps from Python.
+if(VPSIM_PYTHON_MODULE)
+  add_test(NAME python_module
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/module_test.py --vpsim $<TARGET_FILE:vpsim>
+                   --work ${CMAKE_CURRENT_BINARY_DIR}/python_module)
+  add_test(NAME python_sweep_example
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/docs/examples/sweep_from_python.py --size 16
+                   --vpsim $<TARGET_FILE:vpsim> --out ${CMAKE_CURRENT_BINARY_DIR}/python_sweep_example)
+  set_tests_properties(python_module python_sweep_example PROPERTIES
+                       ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;MPLBACKEND=Agg")
+  set_tests_properties(python_sweep_example PROPERTIES
+                       PASS_REGULAR_EXPRESSION "sweep_from_python: 9 points, [1-9] on the front")
+endif()
 
 # docs/architecture.md's picture of the rooms' links is the CMakeLists'.
 add_test(NAME architecture_links

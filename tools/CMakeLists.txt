@@ -25,3 +25,10 @@ target_link_libraries(chip_bench PRIVATE vpsim_hwmodel benchmark::benchmark)
 
 add_executable(chip_once bench/chip_once.cpp)
 target_link_libraries(chip_once PRIVATE vpsim_golden vpsim_hwmodel)
+
+
+# The Python module (tools/python), when cmake/Dependencies.cmake found
+# Python and pybind11.
+if(VPSIM_PYTHON_MODULE)
+  add_subdirectory(python)
+endif()

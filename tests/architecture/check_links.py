@@ -17,7 +17,7 @@ ROOMS = {
     "vpsim_scene": "golden/scene", "vpsim_volumes": "golden/volumes", "vpsim_input": "golden/input",
     "vpsim_sim": "sim", "vpsim_hwmodel": "hwmodel", "vpsim_traces": "traces",
     "vpsim_files": "traces/files", "vpsim_images": "traces/images", "vpsim_summaries": "traces/summaries",
-    "vpsim_fps_set": "fps_set", "vpsim_sweep": "sweep", "vpsim": "vpsim",
+    "vpsim_fps_set": "fps_set", "vpsim_sweep": "sweep", "vpsim_python": "python", "vpsim": "vpsim",
 }
 
 
