@@ -58,6 +58,8 @@ vpsim_test(outputs_test)
 add_dependencies(outputs_test vpsim)
 vpsim_test(sweep_test)
 target_link_libraries(sweep_test PRIVATE vpsim_sweep)
+vpsim_test(sweep_pareto_test)
+target_link_libraries(sweep_pareto_test PRIVATE vpsim_sweep)
 vpsim_test(sweep_command_test)
 target_link_libraries(sweep_command_test PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(sweep_command_test vpsim)
@@ -94,6 +96,27 @@ add_test(NAME mutation_list COMMAND ${PROJECT_SOURCE_DIR}/tools/mutate --check)
 
 # The product stands alone: nothing in the tree cites the developers' shared folder
 # (docs/sources.md holds what vpsim takes from the published record).
+# tools/plot_sweep draws the smoke sweep's table (fps against SRAM and SDRAM
+# bandwidth, its Pareto front marked) into a PNG.
+add_test(NAME plot_sweep
+         COMMAND sh -c "rm -rf \"$0\" && \"$1\" sweep \"$2\" --out \"$0\" && \"$3\" \"$0\" --out \"$0/sweep.png\" && test -s \"$0/sweep.png\""
+                 ${CMAKE_CURRENT_BINARY_DIR}/plot_sweep $<TARGET_FILE:vpsim> ${PROJECT_SOURCE_DIR}/docs/sweeps/smoke.toml
+                 ${PROJECT_SOURCE_DIR}/tools/plot_sweep)
+set_tests_properties(plot_sweep PROPERTIES ENVIRONMENT MPLBACKEND=Agg)
+# The Python module against the vpsim command, and the example that sweeps from Python.
+if(VPSIM_PYTHON_MODULE)
+  add_test(NAME python_module
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/python/module_test.py --vpsim $<TARGET_FILE:vpsim>
+                   --work ${CMAKE_CURRENT_BINARY_DIR}/python_module)
+  add_test(NAME python_sweep_example
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/docs/examples/sweep_from_python.py --size 16
+                   --vpsim $<TARGET_FILE:vpsim> --out ${CMAKE_CURRENT_BINARY_DIR}/python_sweep_example)
+  set_tests_properties(python_module python_sweep_example PROPERTIES
+                       ENVIRONMENT "PYTHONPATH=${PROJECT_BINARY_DIR}/python;MPLBACKEND=Agg")
+  set_tests_properties(python_sweep_example PROPERTIES
+                       PASS_REGULAR_EXPRESSION "sweep_from_python: 9 points, [1-9] on the front")
+endif()
+
 # docs/architecture.md's picture of the rooms' links is the CMakeLists'.
 add_test(NAME architecture_links
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/architecture/check_links.py ${PROJECT_SOURCE_DIR})
