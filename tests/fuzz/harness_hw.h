@@ -16,6 +16,7 @@
 #include "golden/raycaster.h"
 #include "golden/scene/scene.h"
 #include "hwmodel/chip.h"
+#include "hwmodel/config_error.h"
 #include "hwmodel/hw_config.h"
 #include "hwmodel/voxel_memory/voxel_memory.h"
 #include "sim/clock.h"
@@ -36,11 +37,14 @@ struct HwFrame {
   FrameSetup frame;
   Image golden;
 };
+inline const Scene& hw_frame_scene() {
+  static const Scene s = default_scene({"view.width=16", "view.height=16", "view.direction=[0.3, -0.4, -1.0]"});
+  return s;
+}
 inline const HwFrame& hw_frame() {
   static const HwFrame f = [] {
-    const Scene scene = default_scene({"view.width=16", "view.height=16", "view.direction=[0.3, -0.4, -1.0]"});
     HwFrame r;
-    r.frame = make_frame(scene, hw_volume());
+    r.frame = make_frame(hw_frame_scene(), hw_volume());
     r.golden = render_golden(r.frame, hw_volume(), 1).base_plane;
     return r;
   }();
@@ -92,8 +96,22 @@ inline void check_hw_config(const hw::HwConfig& c) {
   } catch (const InputError& e) {
     bug(std::string("watchdog_cycles = min_watchdog_cycles() fails validate(): ") + e.what());
   }
-  const HwFrame& f = hw_frame();
-  const hw::ChipResult r = hw::simulate(tight, f.frame, hw_volume());  // a SimError escapes: a bug
+  // The frame and the golden in the config's number formats (binary32: the cached ones).
+  HwFrame in_formats;
+  const bool fixed = !c.formats.all_binary32();
+  if (fixed) {
+    in_formats.frame = make_frame(hw_frame_scene(), hw_volume(), c.formats);
+    in_formats.golden = render_golden(in_formats.frame, hw_volume(), 1).base_plane;
+  }
+  const HwFrame& f = fixed ? in_formats : hw_frame();
+  hw::ChipResult r;
+  try {
+    r = hw::simulate(tight, f.frame, hw_volume());  // a SimError escapes: a bug
+  } catch (const hw::ConfigError& e) {
+    if (!fixed) throw;
+    if (verbose()) std::fprintf(stderr, "vpsim fuzz: formats refused for this volume: %s\n", e.what());
+    return;  // a format too narrow for the volume: the one-line error of hw::check_formats
+  }
   const Image& a = r.base_plane;
   const Image& g = f.golden;
   if (a.width != g.width || a.height != g.height ||

@@ -221,6 +221,14 @@ def seeds_hw_config():
         "\0memory.layout=linear\0memory.t_cl=4\0stall_rate=0.1\0memory.mem_clock_mhz=100")
     put("fuzz_hw_config", "overrides_wide_bus",
         "\0memory.bus_bits=64\0memory.burst_length=2\0memory.ddr=true\0memory.modules=8")
+    # Number formats: a table each, and overrides of a format's three keys.
+    put("fuzz_hw_config", "formats.toml",
+        "pipelines = 2\n[formats.sample]\nformat = \"uq12.4\"\nrounding = \"truncate\"\n"
+        "[formats.accumulator_alpha]\nformat = \"unorm9\"\nsaturate = false\n"
+        "[formats.pixel]\nformat = \"unorm8\"\n[formats.gradient]\nformat = \"sq11.3\"\n")
+    put("fuzz_hw_config", "overrides_formats",
+        "\0formats.weight.format=\"uq0.6\"\0formats.table_rgb.format=\"unorm5\"\0formats.table_alpha.rounding=\"truncate\""
+        "\0formats.accumulator_rgb = {format = \"uq1.9\", saturate = false}")
     put("fuzz_hw_config", "overrides_timing",
         "watchdog_cycles = 1000\n"
         "\0memory.t_rc=12\0memory.t_ras = 8\0 memory.t_refi=200\0memory = {t_rfc = 20, return_depth = 1}")
