@@ -73,25 +73,26 @@ TEST(NumberFormat, UnormHoldsZeroAndOneExactly) {
   const NumberFormat u8 = fmt("unorm8"), u12 = fmt("unorm12");
   EXPECT_EQ(u8.quantize(0.0f), 0.0f);
   EXPECT_EQ(u8.quantize(1.0f), 1.0f);
-  EXPECT_EQ(u8.quantize(0.5f), float(128.0 / 255.0));  // 127.5 ties to the even 128
-  EXPECT_EQ(u8.quantize(0.25f), float(64.0 / 255.0));  // 63.75
+  // A code is n/(2^b − 1) divided in binary32 (correctly rounded).
+  EXPECT_EQ(u8.quantize(0.5f), 128.0f / 255.0f);  // 127.5 ties to the even 128
+  EXPECT_EQ(u8.quantize(0.25f), 64.0f / 255.0f);  // 63.75
   EXPECT_EQ(u8.quantize(-0.1f), 0.0f);
   EXPECT_EQ(u8.quantize(7.0f), 1.0f);
-  EXPECT_EQ(u12.quantize(0.5f), float(2048.0 / 4095.0));
+  EXPECT_EQ(u12.quantize(0.5f), 2048.0f / 4095.0f);
   // Every code is a fixed point of the quantizer, truncating too (a code
   // rounded to binary32 may lie just below n/255): quantizing twice is once.
   const NumberFormat t8 = fmt("unorm8", Rounding::Truncate), t9 = fmt("unorm9", Rounding::Truncate);
   for (int n = 0; n <= 511; ++n) {
     if (n <= 255) {
-      const float v = float(double(n) / 255.0);
+      const float v = float(n) / 255.0f;
       EXPECT_EQ(u8.quantize(v), v) << n;
       EXPECT_EQ(t8.quantize(v), v) << n;
     }
-    const float w = float(double(n) / 511.0);
+    const float w = float(n) / 511.0f;
     EXPECT_EQ(t9.quantize(w), w) << n;
     EXPECT_EQ(t9.quantize(std::nextafter(w, 2.0f)), w) << n;
   }
-  EXPECT_EQ(t8.quantize(0.999f), float(254.0 / 255.0));
+  EXPECT_EQ(t8.quantize(0.999f), 254.0f / 255.0f);
 }
 
 TEST(NumberFormat, EveryCodeOfAFixedFormatIsExact) {
@@ -207,6 +208,13 @@ TEST(ImageQuality, ClosedForms) {
   EXPECT_EQ(q.beyond_one_step, 0.25);
   const double e2 = std::pow(2.0 / 255.0, 2) + std::pow(0.5 / 255.0, 2);
   EXPECT_NEAR(q.psnr_db, 10.0 * std::log10(16.0 / e2), 1e-3);
+  // Values beyond [0, 1] count as a display shows them: clamped.
+  Image c = a;
+  c.pixels[0].a = 1.5f;  // shown as 1.0, as a's 1.0
+  c.pixels[0].r = -0.2f;  // shown as 0, a's 0.25: 63.75 steps
+  const ImageQuality clamped = image_quality(c, a);
+  EXPECT_NEAR(clamped.max_error_steps, 63.75, 1e-4);
+  EXPECT_EQ(clamped.beyond_one_step, 0.25);
 }
 
 // MIP of a constant volume: every ray that meets the volume shows c/max, so

@@ -46,6 +46,7 @@ bool parse_number_format(const std::string& name, NumberFormat& into) {
   } else {
     return false;
   }
+  f.compile();
   into = f;
   return true;
 }

@@ -10,6 +10,7 @@
 // then the fixed-point datapath's own rounding.
 #pragma once
 
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -51,6 +52,17 @@ struct NumberFormat {
   }
   bool operator==(const NumberFormat&) const = default;
 
+  // Works out the quantizer's constants from kind, is_signed and the bit
+  // counts: parse_number_format calls it; call it after setting those by hand.
+  void compile() {
+    const bool fixed = kind == Kind::Fixed;
+    const int magnitude = fixed ? int_bits + frac_bits : bits;
+    hi_ = kind == Kind::Binary32 ? 0.0f : float((uint32_t(1) << magnitude) - 1u);
+    lo_ = fixed && is_signed ? -float(uint32_t(1) << magnitude) : 0.0f;
+    scale_ = fixed ? pow2(frac_bits) : kind == Kind::Unorm ? hi_ : 1.0f;
+    inv_scale_ = fixed ? pow2(-frac_bits) : 1.0f;
+  }
+
   // x in this format. NaN becomes 0 in a fixed format (no code means NaN).
   float quantize(float x) const {
     if (kind == Kind::Binary32) [[likely]]
@@ -59,26 +71,40 @@ struct NumberFormat {
   }
 
  private:
-  float quantize_fixed(float x) const {
-    const double scale = kind == Kind::Fixed ? std::ldexp(1.0, frac_bits) : std::ldexp(1.0, bits) - 1.0;
-    const double hi = kind == Kind::Fixed ? std::ldexp(1.0, int_bits + frac_bits) - 1.0 : scale;
-    const double lo = kind == Kind::Fixed && is_signed ? -std::ldexp(1.0, int_bits + frac_bits) : 0.0;
-    if (std::isnan(x)) return 0.0f;
-    // x·scale in double: exact for a float times a power of two, and within
-    // half an ulp of double (far below a step) for unorm's 2^b − 1.
-    const double s = double(x) * scale;
-    double n = rounding == Rounding::Truncate ? std::floor(s) : std::nearbyint(s);
-    // A unorm code n/(2^b − 1) is rounded to binary32, possibly just below the
-    // code: truncating it again must give the code back (quantizing twice is
-    // quantizing once, so a skipped identity step changes no bit).
-    if (kind == Kind::Unorm && rounding == Rounding::Truncate && n < hi && float((n + 1.0) / scale) <= x) n += 1.0;
-    if (saturate || std::isinf(s)) {
-      n = n < lo ? lo : n > hi ? hi : n;
-    } else if (n < lo || n > hi) {
-      const double span = hi - lo + 1.0;
-      n = lo + (n - lo - span * std::floor((n - lo) / span));
+  // All in binary32, inline: x·2^F is exact (a power of two), rounding to an
+  // integer is one add and one subtract of 2^23 (exact below 2^23, and every
+  // float above is an integer already), and the code back is one product or
+  // one correctly rounded division.
+  static float pow2(int e) { return std::bit_cast<float>(uint32_t(127 + e) << 23); }
+  // The codes' range and the scale to them, from the shape (compile()).
+  float scale_ = 1, inv_scale_ = 1, lo_ = 0, hi_ = 0;
+  static float round_even(float s) {
+    const float m = std::copysign(8388608.0f, s);  // 2^23
+    return std::fabs(s) < 8388608.0f ? (s + m) - m : s;
+  }
+  [[gnu::always_inline]] float quantize_fixed(float x) const {
+    const float s = x * scale_;
+    float n = round_even(s);
+    if (rounding == Rounding::Truncate) {
+      if (n > s) n -= 1.0f;
+      // A unorm code n/(2^b − 1) is rounded to binary32, possibly just below
+      // the code: truncating it again must give the code back (quantizing
+      // twice is quantizing once, so a skipped identity step changes no bit).
+      if (kind == Kind::Unorm && n < hi_ && (n + 1.0f) / hi_ <= x) n += 1.0f;
     }
-    return kind == Kind::Fixed ? float(std::ldexp(n, -frac_bits)) : float(n / scale);
+    if (!(n >= lo_ && n <= hi_)) [[unlikely]]  // out of range, or NaN
+      n = out_of_range(n);
+    return kind == Kind::Fixed ? n * inv_scale_ : n / hi_;
+  }
+  [[gnu::cold, gnu::noinline]] float out_of_range(float n) const {
+    if (std::isnan(n)) return 0.0f;
+    return saturate || std::isinf(n) ? (n < lo_ ? lo_ : hi_) : wrap(n, lo_, hi_);
+  }
+  // n modulo the 2^w codes of [lo, hi], as a plain adder wraps (cold: only
+  // without saturation, for values out of range).
+  [[gnu::cold]] static float wrap(float n, float lo, float hi) {
+    const double span = double(hi) - double(lo) + 1.0;
+    return float(double(lo) + std::fmod(std::fmod(double(n) - double(lo), span) + span, span));
   }
 };
 

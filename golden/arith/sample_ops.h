@@ -41,12 +41,15 @@ inline bool needs_gradient(const FrameSetup& f) { return f.shading || f.gm_mode 
 // The interpolated sample as the datapath holds it (the sample format).
 inline float sample_value(const FrameSetup& f, float interpolated) { return f.formats.sample.quantize(interpolated); }
 
-// The physical gradient from its three differences, each component in the gradient format.
+// A physical gradient in the gradient format, each component.
+// Out of line, as quantize_accumulators: the float path keeps its loops small.
+[[gnu::noinline]] inline Vec3f quantize_gradient(const arith::NumberFormat& q, const Vec3f& g) {
+  return {q.quantize(g.x), q.quantize(g.y), q.quantize(g.z)};
+}
+// The physical gradient from its three differences, in the gradient format.
 inline Vec3f gradient_value(const FrameSetup& f, float gi, float gj, float gk) {
   const Vec3f g = arith::physical_gradient(gi, gj, gk, f.inv_spacing);
-  const arith::NumberFormat& q = f.formats.gradient;
-  if (q.binary32()) return g;
-  return {q.quantize(g.x), q.quantize(g.y), q.quantize(g.z)};
+  return f.formats.gradient.binary32() ? g : quantize_gradient(f.formats.gradient, g);
 }
 
 inline Rgba classify_post(const FrameSetup& f, float value) {
@@ -133,8 +136,9 @@ inline void accumulate_value(const FrameSetup& f, RayState& r, float s) {
 // a loop over samples keeps it in registers instead of reloading the frame's.
 struct Blend {
   bool back_to_front = false;
-  bool quantized = false;  // the accumulators are fixed point: rounded after every step
-  arith::NumberFormat rgb, alpha;
+  // The accumulators' formats when either is fixed point (rounded after
+  // every step); null in binary32, so the float path pays one test.
+  const arith::Formats* quantize = nullptr;
   // Early termination's opacity; NaN when off (no opacity compares >= NaN),
   // so the per-sample test is one compare.
   float termination = std::numeric_limits<float>::quiet_NaN();
@@ -143,22 +147,30 @@ inline Blend blend_of(const FrameSetup& f) {
   Blend b;
   b.back_to_front = f.mode == CompositeMode::BackToFront;
   if (f.early_termination > 0.0f) b.termination = f.early_termination;
-  b.rgb = f.formats.accumulator_rgb;
-  b.alpha = f.formats.accumulator_alpha;
-  b.quantized = !b.rgb.binary32() || !b.alpha.binary32();
+  if (!f.formats.accumulator_rgb.binary32() || !f.formats.accumulator_alpha.binary32()) b.quantize = &f.formats;
   return b;
+}
+
+// The ray's colour and opacity in the accumulator formats.
+// By value: the float path's colour never has to leave its registers.
+[[gnu::noinline]] inline Rgba quantize_accumulators(const arith::Formats& q, Rgba acc) {
+  return {q.accumulator_rgb.quantize(acc.r), q.accumulator_rgb.quantize(acc.g), q.accumulator_rgb.quantize(acc.b),
+          q.accumulator_alpha.quantize(acc.a)};
 }
 
 // A shaded sample (before its clip weight) into the ray's colour.
 inline void composite(const Blend& b, RayState& r, Rgba c, float weight) {
   if (weight != 1.0f) c = arith::scale_rgba(c, weight);
-  if (b.back_to_front)
+  if (b.back_to_front) {
     arith::composite_back_to_front(r.acc, c);
-  else
+    if (b.quantize) [[unlikely]]
+      r.acc = quantize_accumulators(*b.quantize, r.acc);
+  } else {
     arith::composite_front_to_back(r.acc, c);
-  if (b.quantized) [[unlikely]]
-    r.acc = {b.rgb.quantize(r.acc.r), b.rgb.quantize(r.acc.g), b.rgb.quantize(r.acc.b), b.alpha.quantize(r.acc.a)};
-  if (!b.back_to_front && r.acc.a >= b.termination) r.done = true;
+    if (b.quantize) [[unlikely]]
+      r.acc = quantize_accumulators(*b.quantize, r.acc);
+    if (r.acc.a >= b.termination) r.done = true;
+  }
 }
 
 // The base-plane pixel of a finished ray, in the pixel format.

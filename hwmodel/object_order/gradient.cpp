@@ -57,8 +57,11 @@ inline void Gradient<P, C>::finish(float left, float right, GradientGroup<P, C>&
     const float r = q + 1 < P ? c.value[size_t(q + 1)] : right;
     const float gi = arith::central_difference(l, r);
     const float gj = arith::central_difference(held_.below.value[size_t(q)], held_.above.value[size_t(q)]);
-    o.gradient[size_t(q)] = ops::gradient_value(frame_, gi, gj, c.grad_k[size_t(q)]);
+    o.gradient[size_t(q)] = arith::physical_gradient(gi, gj, c.grad_k[size_t(q)], frame_.inv_spacing);
   }
+  // ops::gradient_value's rounding, out of the lane loop so the float path stays one loop.
+  if (const arith::NumberFormat& f = frame_.formats.gradient; !f.binary32()) [[unlikely]]
+    for (arith::Vec3f& g : o.gradient) g = ops::quantize_gradient(f, g);
 }
 
 // Finishes the held group. Its neighbours in i come over the ring from the

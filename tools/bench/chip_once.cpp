@@ -7,7 +7,8 @@
 // With PRESET "golden" it renders the same frame with the golden raycaster on
 // one thread instead, so both sides of sim/golden can be counted the same way
 // (callgrind: --toggle-collect='vpsim::render_golden*').
-// Run: build/tools/chip_once [PRESET|golden [VOLUME [key=value ...]]] (golden: in the vp500 formats with these keys)
+// Run: build/tools/chip_once [PRESET|golden|golden@PRESET [VOLUME [key=value ...]]]
+//   (golden@PRESET: in that preset's number formats, e.g. golden@vp500-fixed)
 //   valgrind --tool=cachegrind --cache-sim=no build/tools/chip_once vp500 'builtin:shepp-logan?n=64&bits=12'
 #include <chrono>
 #include <cstdint>
@@ -32,8 +33,11 @@ int main(int argc, char** argv) {
     const std::string spec = argc > 2 ? argv[2] : "builtin:shepp-logan?n=128&bits=12";
     std::vector<std::string> overrides(argv + std::min(argc, 3), argv + argc);
     const Volume volume = load_volume(spec);
-    // The golden renders in the formats of the vp500 preset with the same overrides.
-    const hw::HwConfig config = hw::load_hw_config(preset == "golden" ? "vp500" : preset, overrides);
+    // "golden" renders in the vp500 preset's number formats, "golden@NAME" in preset NAME's.
+    const bool golden = preset.rfind("golden", 0) == 0;
+    const size_t at = preset.find('@');
+    const hw::HwConfig config =
+        hw::load_hw_config(!golden ? preset : at == std::string::npos ? "vp500" : preset.substr(at + 1), overrides);
     const FrameSetup frame = make_frame(default_scene(), volume, config.formats);
     const auto hash_of = [](const auto& pixels) {
       uint64_t hash = 1469598103934665603ull;  // FNV-1a over the pixels' bytes
@@ -41,7 +45,7 @@ int main(int argc, char** argv) {
       for (size_t i = 0; i < pixels.size() * sizeof(pixels[0]); ++i) hash = (hash ^ bytes[i]) * 1099511628211ull;
       return (unsigned long long)hash;
     };
-    if (preset == "golden") {
+    if (golden) {
       const auto start = std::chrono::steady_clock::now();
       const GoldenResult g = render_golden(frame, volume, 1);
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -1,5 +1,7 @@
 // How far an image is from a reference, in the units a display sees: 8-bit
-// steps (1/255 of the [0, 1] range) per channel, over R, G, B and α. What
+// steps (1/255 of the [0, 1] range) per channel, over R, G, B and α, of the
+// values clamped to [0, 1] as a display (and write_png) shows them: shading
+// can take a colour above 1, which no display and no unorm pixel holds. What
 // `vpsim run` reports for fixed number formats against the binary32 golden,
 // and `vpsim compare` for any two images.
 #pragma once
