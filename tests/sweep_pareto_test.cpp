@@ -66,7 +66,8 @@ TEST(ParetoTable, MarksTheFrontOfTheFinishedRows) {
   const char* status[] = {"ok", "ok", "ok", "refused", ""};
   std::map<std::string, json> results;
   for (size_t i = 0; i < 5; ++i) {
-    const std::string id = "p" + std::to_string(i);
+    std::string id = std::to_string(i);  // "p<i>", built in place: GCC 12's -Wrestrict misfires on "p" + to_string
+    id.insert(id.begin(), 'p');
     plan.points[i] = {i, id, json::array({int(i) + 1})};
     if (*status[i]) results[id] = {{"status", status[i]}, {"metrics", {{"fps", fps[i]}}}};
   }

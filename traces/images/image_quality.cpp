@@ -16,7 +16,7 @@ ImageQuality image_quality(const Image& image, const Image& reference) {
   for (size_t k = 0; k < image.pixels.size(); ++k) {
     const arith::Rgba &a = image.pixels[k], &b = reference.pixels[k];
     double worst = 0;
-    for (const auto [x, y] : {std::pair{a.r, b.r}, {a.g, b.g}, {a.b, b.b}, {a.a, b.a}}) {
+    for (const auto& [x, y] : {std::pair{a.r, b.r}, {a.g, b.g}, {a.b, b.b}, {a.a, b.a}}) {
       const double e = std::fabs(std::clamp(double(x), 0.0, 1.0) - std::clamp(double(y), 0.0, 1.0));
       sum += e;
       sum_sq += e * e;
