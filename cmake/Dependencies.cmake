@@ -32,7 +32,11 @@ target_link_libraries(vpsim_teem INTERFACE ${TEEM_LIB})
 # -DPython3_EXECUTABLE=... picks another) and Debian's pybind11-dev.
 option(VPSIM_PYTHON "Build the vpsim Python module (tools/python)" ON)
 set(VPSIM_PYTHON_MODULE OFF)
-if(VPSIM_PYTHON)
+# Not in a sanitizer build: Debian's python3 cannot load a module built with
+# ASan/UBSan (their runtime must come first); the normal build tests it.
+if(VPSIM_SANITIZE)
+  message(STATUS "vpsim: no Python module in a sanitizer build (the normal build has it)")
+elseif(VPSIM_PYTHON)
   if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
     set(Python3_EXECUTABLE /usr/bin/python3)
   endif()
